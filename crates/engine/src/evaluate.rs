@@ -1,0 +1,240 @@
+//! Exact objective evaluation (SPEC section 2): the single source of truth for every value.
+//!
+//! One event walk serves both the hot path ([`Evaluator::cost`], allocation-free) and the
+//! detailed report ([`evaluate`]); a [`Recorder`] decides what is kept, so both give
+//! bit-identical objective values.
+
+use crate::problem::Problem;
+use crate::solution::Solution;
+
+/// The two objectives of a plan: `J_dist` (m) and `J_time` (s).
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct Cost {
+    pub distance: f64,
+    pub time: f64,
+}
+
+impl Cost {
+    /// `J = mu * J_dist + (1 - mu) * J_time`.
+    #[inline]
+    pub fn scalar(&self, mu: f64) -> f64 {
+        mu * self.distance + (1.0 - mu) * self.time
+    }
+}
+
+/// What a walk reports besides the cost; every method defaults to doing nothing.
+pub trait Recorder {
+    /// Drone `drone` (slot `slot` of the flat groups) reaches the pickup of `mission`.
+    #[inline]
+    fn arrival(&mut self, _mission: usize, _slot: usize, _drone: usize, _time: f64) {}
+    #[inline]
+    fn mission(&mut self, _mission: usize, _start: f64, _end: f64) {}
+}
+
+struct Nothing;
+impl Recorder for Nothing {}
+
+/// Reusable scratch space so that evaluating in a loop allocates nothing.
+#[derive(Debug, Clone)]
+pub struct Evaluator {
+    pos: Vec<usize>,
+    free: Vec<f64>,
+    dist: Vec<f64>,
+}
+
+impl Evaluator {
+    pub fn new(problem: &Problem) -> Self {
+        let n = problem.num_drones();
+        Evaluator { pos: vec![0; n], free: vec![0.0; n], dist: vec![0.0; n] }
+    }
+
+    /// Cost of `(order, groups)`, which must be valid (see [`crate::solution::check`]).
+    #[inline]
+    pub fn cost(&mut self, problem: &Problem, order: &[usize], groups: &[u32]) -> Cost {
+        self.walk(problem, order, groups, &mut Nothing)
+    }
+
+    fn walk<R: Recorder>(&mut self, p: &Problem, order: &[usize], groups: &[u32], rec: &mut R) -> Cost {
+        let n = p.num_drones();
+        let v = p.speed();
+        for k in 0..n {
+            self.pos[k] = p.depot_node(k);
+            self.free[k] = 0.0;
+            self.dist[k] = 0.0;
+        }
+        let offsets = p.offsets();
+        for &i in order {
+            let (lo, hi) = (offsets[i], offsets[i + 1]);
+            let loaded = p.loaded(i);
+            let mut start = 0.0f64;
+            for slot in lo..hi {
+                let k = groups[slot] as usize;
+                let leg = p.approach(self.pos[k], i);
+                let arrive = self.free[k] + leg / v;
+                rec.arrival(i, slot, k, arrive);
+                start = start.max(arrive);
+                self.dist[k] += leg + loaded;
+            }
+            let end = start + p.pickup_time() + loaded / v + p.dropoff_time();
+            rec.mission(i, start, end);
+            let at = p.delivery_node(i);
+            for &k in &groups[lo..hi] {
+                self.pos[k as usize] = at;
+                self.free[k as usize] = end;
+            }
+        }
+        let mut cost = Cost::default();
+        for k in 0..n {
+            if self.pos[k] != p.depot_node(k) {
+                let back = p.home(self.pos[k], k);
+                self.dist[k] += back;
+                self.free[k] += back / v;
+                cost.time = cost.time.max(self.free[k]);
+            }
+            cost.distance += self.dist[k];
+        }
+        cost
+    }
+}
+
+/// Everything a user needs to read a plan: totals, per drone, per mission.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Evaluation {
+    pub cost: Cost,
+    /// Per drone: distance flown (m), time spent waiting for group members (s),
+    /// time back at the depot (s; 0 for an unused drone), missions flown.
+    pub drone_distance: Vec<f64>,
+    pub drone_waiting: Vec<f64>,
+    pub drone_finish: Vec<f64>,
+    pub drone_missions: Vec<usize>,
+    /// Per mission: when the whole group has arrived (lift-off) and when it has dropped.
+    pub mission_start: Vec<f64>,
+    pub mission_end: Vec<f64>,
+    /// Arrival of each group member at the pickup, aligned with `Solution::groups`.
+    pub arrival: Vec<f64>,
+}
+
+struct Detail {
+    arrival: Vec<f64>,
+    start: Vec<f64>,
+    end: Vec<f64>,
+}
+
+impl Recorder for Detail {
+    fn arrival(&mut self, _mission: usize, slot: usize, _drone: usize, time: f64) {
+        self.arrival[slot] = time;
+    }
+    fn mission(&mut self, mission: usize, start: f64, end: f64) {
+        self.start[mission] = start;
+        self.end[mission] = end;
+    }
+}
+
+/// Detailed evaluation of a valid solution.
+pub fn evaluate(problem: &Problem, s: &Solution) -> Evaluation {
+    let (n, m) = (problem.num_drones(), problem.num_missions());
+    let mut rec = Detail { arrival: vec![0.0; s.groups.len()], start: vec![0.0; m], end: vec![0.0; m] };
+    let mut ev = Evaluator::new(problem);
+    let cost = ev.walk(problem, &s.order, &s.groups, &mut rec);
+    let mut waiting = vec![0.0; n];
+    let mut flown = vec![0usize; n];
+    let offsets = problem.offsets();
+    for i in 0..m {
+        for slot in offsets[i]..offsets[i + 1] {
+            let k = s.groups[slot] as usize;
+            waiting[k] += rec.start[i] - rec.arrival[slot];
+            flown[k] += 1;
+        }
+    }
+    let finish = (0..n).map(|k| if flown[k] > 0 { ev.free[k] } else { 0.0 }).collect();
+    Evaluation {
+        cost,
+        drone_distance: ev.dist,
+        drone_waiting: waiting,
+        drone_finish: finish,
+        drone_missions: flown,
+        mission_start: rec.start,
+        mission_end: rec.end,
+        arrival: rec.arrival,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn close(a: f64, b: f64) -> bool {
+        (a - b).abs() < 1e-9
+    }
+
+    /// Two drones on a line; mission 0 (weight 2) needs both, drone 1 starts 2 m further away.
+    #[test]
+    fn group_waits_for_its_last_member() {
+        let p = Problem::new(
+            vec![[0.0, 0.0], [4.0, 0.0]],
+            vec![[1.0, 0.0]],
+            vec![[1.0, 3.0]],
+            vec![2.0],
+            1.0,
+            0.5,
+            0.0,
+            0.0,
+        )
+        .unwrap();
+        let s = Solution::from_lists(&p, vec![0], &[vec![0, 1]]).unwrap();
+        let e = evaluate(&p, &s);
+        // arrivals 2 s and 6 s; start 6; end 6 + 3/0.5 = 12.
+        assert_eq!(e.arrival, vec![2.0, 6.0]);
+        assert_eq!((e.mission_start[0], e.mission_end[0]), (6.0, 12.0));
+        assert_eq!(e.drone_waiting, vec![4.0, 0.0]);
+        // returns: drone 0 sqrt(10), drone 1 sqrt(9 + 9).
+        let (b0, b1) = (10f64.sqrt(), 18f64.sqrt());
+        assert!(close(e.drone_distance[0], 1.0 + 3.0 + b0));
+        assert!(close(e.drone_distance[1], 3.0 + 3.0 + b1));
+        assert!(close(e.cost.distance, 10.0 + b0 + b1));
+        assert!(close(e.cost.time, 12.0 + b1 / 0.5));
+        assert!(close(e.cost.scalar(0.2), 0.2 * e.cost.distance + 0.8 * e.cost.time));
+    }
+
+    #[test]
+    fn unused_drone_costs_nothing_and_service_times_count() {
+        let p = Problem::new(
+            vec![[0.0, 0.0], [9.0, 9.0]],
+            vec![[0.0, 1.0]],
+            vec![[0.0, 0.0]],
+            vec![1.0],
+            1.0,
+            1.0,
+            2.0,
+            3.0,
+        )
+        .unwrap();
+        let s = Solution::from_lists(&p, vec![0], &[vec![0]]).unwrap();
+        let e = evaluate(&p, &s);
+        // 1 s out, 2 s pickup, 1 s carry, 3 s drop; the delivery is the depot.
+        assert_eq!(e.mission_end[0], 7.0);
+        assert_eq!(e.cost, Cost { distance: 2.0, time: 7.0 });
+        assert_eq!((e.drone_distance[1], e.drone_finish[1], e.drone_missions[1]), (0.0, 0.0, 0));
+    }
+
+    #[test]
+    fn disjoint_groups_run_in_parallel() {
+        let p = Problem::new(
+            vec![[0.0, 0.0], [10.0, 0.0]],
+            vec![[0.0, 1.0], [10.0, 1.0]],
+            vec![[0.0, 2.0], [10.0, 2.0]],
+            vec![1.0, 1.0],
+            1.0,
+            1.0,
+            0.0,
+            0.0,
+        )
+        .unwrap();
+        let s = Solution::from_lists(&p, vec![0, 1], &[vec![0], vec![1]]).unwrap();
+        let e = evaluate(&p, &s);
+        assert_eq!(e.mission_start, vec![1.0, 1.0]);
+        assert_eq!(e.cost, Cost { distance: 8.0, time: 4.0 });
+        let fast = Evaluator::new(&p).cost(&p, &s.order, &s.groups);
+        assert_eq!(fast, e.cost);
+    }
+}

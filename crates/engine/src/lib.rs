@@ -1,0 +1,11 @@
+//! uvrp engine: instances, exact evaluation, solvers. Pure computation, no I/O.
+
+pub mod evaluate;
+pub mod problem;
+pub mod solution;
+pub mod solvers;
+
+pub use evaluate::{evaluate, Cost, Evaluation, Evaluator};
+pub use problem::{Point, Problem, ProblemError};
+pub use solution::{check, Solution, SolutionError};
+pub use solvers::{Limits, Progress, SolveOutput};

@@ -1,0 +1,276 @@
+//! Problem data: drones, missions, and the distance tables every evaluation reads.
+
+use std::fmt;
+
+pub type Point = [f64; 2];
+
+/// Weights within this relative tolerance of a multiple of the capacity need exactly that
+/// multiple of drones (so `w = 2C` needs 2 even after a round trip through decimal JSON).
+pub const WEIGHT_TOLERANCE: f64 = 1e-9;
+
+/// Above this many table entries the approach distances are computed on the fly instead.
+const MAX_TABLE_ENTRIES: usize = 16_000_000;
+
+#[derive(Debug, Clone, PartialEq)]
+pub struct ProblemError(pub String);
+
+impl fmt::Display for ProblemError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(&self.0)
+    }
+}
+
+impl std::error::Error for ProblemError {}
+
+#[inline]
+pub fn distance(a: Point, b: Point) -> f64 {
+    let (dx, dy) = (a[0] - b[0], a[1] - b[1]);
+    (dx * dx + dy * dy).sqrt()
+}
+
+/// Drones needed for a payload of `weight` when each lifts `capacity`.
+pub fn required_drones(weight: f64, capacity: f64) -> usize {
+    let ratio = weight / capacity;
+    let needed = (ratio - WEIGHT_TOLERANCE * ratio.max(1.0)).ceil();
+    needed.max(1.0) as usize
+}
+
+/// An immutable uVRP instance. Positions are "nodes": `0..n` are the depots, `n..n+m` the
+/// deliveries, so a drone's position is always one node and every leg is a table lookup.
+#[derive(Debug, Clone)]
+pub struct Problem {
+    depots: Vec<Point>,
+    pickups: Vec<Point>,
+    deliveries: Vec<Point>,
+    weights: Vec<f64>,
+    capacity: f64,
+    speed: f64,
+    pickup_time: f64,
+    dropoff_time: f64,
+    required: Vec<usize>,
+    offsets: Vec<usize>,
+    loaded: Vec<f64>,
+    /// `(n + m) x m`: from node to pickup `i`, if small enough to store.
+    approach: Option<Vec<f64>>,
+}
+
+impl Problem {
+    #[allow(clippy::too_many_arguments)]
+    pub fn new(
+        depots: Vec<Point>,
+        pickups: Vec<Point>,
+        deliveries: Vec<Point>,
+        weights: Vec<f64>,
+        capacity: f64,
+        speed: f64,
+        pickup_time: f64,
+        dropoff_time: f64,
+    ) -> Result<Self, ProblemError> {
+        let err = |s: String| Err(ProblemError(s));
+        let n = depots.len();
+        let m = pickups.len();
+        if n == 0 {
+            return err("drones: at least one drone is needed".into());
+        }
+        if deliveries.len() != m || weights.len() != m {
+            return err("missions: pickups, deliveries and weights differ in length".into());
+        }
+        for (name, v, positive) in [
+            ("capacity", capacity, true),
+            ("speed", speed, true),
+            ("pickup_time", pickup_time, false),
+            ("dropoff_time", dropoff_time, false),
+        ] {
+            if !v.is_finite() || v < 0.0 || (positive && v == 0.0) {
+                let want = if positive { "a positive" } else { "a non-negative" };
+                return err(format!("{name}: must be {want} finite number, got {v}"));
+            }
+        }
+        for (k, p) in depots.iter().enumerate() {
+            if !p.iter().all(|c| c.is_finite()) {
+                return err(format!("drones[{k}].depot: coordinates must be finite"));
+            }
+        }
+        let mut required = Vec::with_capacity(m);
+        for i in 0..m {
+            for (field, p) in [("pickup", pickups[i]), ("delivery", deliveries[i])] {
+                if !p.iter().all(|c| c.is_finite()) {
+                    return err(format!("missions[{i}].{field}: coordinates must be finite"));
+                }
+            }
+            let w = weights[i];
+            if !w.is_finite() || w <= 0.0 {
+                return err(format!("missions[{i}].weight: must be a positive finite number, got {w}"));
+            }
+            let c = required_drones(w, capacity);
+            if c > n {
+                return err(format!(
+                    "missions[{i}]: weight {w} needs {c} drones but only {n} exist (infeasible)"
+                ));
+            }
+            required.push(c);
+        }
+        let mut offsets = Vec::with_capacity(m + 1);
+        offsets.push(0);
+        for &c in &required {
+            offsets.push(offsets.last().unwrap() + c);
+        }
+        let loaded = (0..m).map(|i| distance(pickups[i], deliveries[i])).collect();
+        let mut problem = Problem {
+            depots,
+            pickups,
+            deliveries,
+            weights,
+            capacity,
+            speed,
+            pickup_time,
+            dropoff_time,
+            required,
+            offsets,
+            loaded,
+            approach: None,
+        };
+        if (n + m) * m <= MAX_TABLE_ENTRIES {
+            let mut table = Vec::with_capacity((n + m) * m);
+            for node in 0..n + m {
+                let from = problem.node_point(node);
+                table.extend(problem.pickups.iter().map(|&p| distance(from, p)));
+            }
+            problem.approach = Some(table);
+        }
+        Ok(problem)
+    }
+
+    pub fn num_drones(&self) -> usize {
+        self.depots.len()
+    }
+    pub fn num_missions(&self) -> usize {
+        self.pickups.len()
+    }
+    pub fn depots(&self) -> &[Point] {
+        &self.depots
+    }
+    pub fn pickups(&self) -> &[Point] {
+        &self.pickups
+    }
+    pub fn deliveries(&self) -> &[Point] {
+        &self.deliveries
+    }
+    pub fn weights(&self) -> &[f64] {
+        &self.weights
+    }
+    pub fn capacity(&self) -> f64 {
+        self.capacity
+    }
+    pub fn speed(&self) -> f64 {
+        self.speed
+    }
+    pub fn pickup_time(&self) -> f64 {
+        self.pickup_time
+    }
+    pub fn dropoff_time(&self) -> f64 {
+        self.dropoff_time
+    }
+    /// Pickup plus drop-off service time of every mission.
+    pub fn service_time(&self) -> f64 {
+        self.pickup_time + self.dropoff_time
+    }
+    /// `c_i`: drones mission `i` needs.
+    pub fn required(&self, mission: usize) -> usize {
+        self.required[mission]
+    }
+    pub fn required_all(&self) -> &[usize] {
+        &self.required
+    }
+    /// Start of mission `i`'s group in a flat assignment; `offsets()[m]` is its length.
+    pub fn offsets(&self) -> &[usize] {
+        &self.offsets
+    }
+    pub fn group_slots(&self) -> usize {
+        self.offsets[self.num_missions()]
+    }
+    /// `|x_i - y_i|`, the loaded leg of mission `i`.
+    #[inline]
+    pub fn loaded(&self, mission: usize) -> f64 {
+        self.loaded[mission]
+    }
+
+    /// Node of drone `k`'s depot.
+    #[inline]
+    pub fn depot_node(&self, drone: usize) -> usize {
+        drone
+    }
+    /// Node of mission `i`'s delivery point.
+    #[inline]
+    pub fn delivery_node(&self, mission: usize) -> usize {
+        self.depots.len() + mission
+    }
+    pub fn node_point(&self, node: usize) -> Point {
+        let n = self.depots.len();
+        if node < n {
+            self.depots[node]
+        } else {
+            self.deliveries[node - n]
+        }
+    }
+
+    /// Distance from a node to mission `i`'s pickup.
+    #[inline]
+    pub fn approach(&self, node: usize, mission: usize) -> f64 {
+        match &self.approach {
+            Some(t) => t[node * self.pickups.len() + mission],
+            None => distance(self.node_point(node), self.pickups[mission]),
+        }
+    }
+
+    /// Distance from a node back to drone `k`'s depot.
+    #[inline]
+    pub fn home(&self, node: usize, drone: usize) -> f64 {
+        if node == drone {
+            0.0
+        } else {
+            distance(self.node_point(node), self.depots[drone])
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn tiny(weights: Vec<f64>, n: usize) -> Result<Problem, ProblemError> {
+        let m = weights.len();
+        Problem::new(vec![[0.0, 0.0]; n], vec![[1.0, 0.0]; m], vec![[1.0, 2.0]; m], weights, 1.0, 0.5, 0.0, 0.0)
+    }
+
+    #[test]
+    fn required_drones_rounds_up_with_tolerance() {
+        assert_eq!(required_drones(1.0, 1.0), 1);
+        assert_eq!(required_drones(2.0, 1.0), 2);
+        assert_eq!(required_drones(2.0000000000001, 1.0), 2);
+        assert_eq!(required_drones(2.01, 1.0), 3);
+        assert_eq!(required_drones(0.3, 1.0), 1);
+        assert_eq!(required_drones(0.6, 0.2), 3);
+    }
+
+    #[test]
+    fn tables_hold_distances() {
+        let p = tiny(vec![1.0, 2.0], 2).unwrap();
+        assert_eq!(p.offsets(), &[0, 1, 3]);
+        assert_eq!(p.loaded(0), 2.0);
+        assert_eq!(p.approach(p.depot_node(1), 0), 1.0);
+        assert_eq!(p.approach(p.delivery_node(0), 1), 2.0);
+        assert!((p.home(p.delivery_node(1), 0) - 5f64.sqrt()).abs() < 1e-12);
+    }
+
+    #[test]
+    fn rejects_bad_input_naming_the_field() {
+        assert!(tiny(vec![3.0], 2).unwrap_err().0.starts_with("missions[0]"));
+        assert!(tiny(vec![-1.0], 2).unwrap_err().0.contains("missions[0].weight"));
+        assert!(tiny(vec![f64::NAN], 2).unwrap_err().0.contains("weight"));
+        let e = Problem::new(vec![[f64::INFINITY, 0.0]], vec![], vec![], vec![], 1.0, 1.0, 0.0, 0.0);
+        assert!(e.unwrap_err().0.contains("drones[0].depot"));
+        let e = Problem::new(vec![[0.0, 0.0]], vec![], vec![], vec![], 1.0, 0.0, 0.0, 0.0);
+        assert!(e.unwrap_err().0.contains("speed"));
+    }
+}

@@ -1,0 +1,253 @@
+//! `uvrp._engine`: a thin PyO3 layer over `uvrp-engine`. Python owns validation messages and
+//! I/O; this module converts data, releases the GIL while the engine works, and forwards
+//! progress to a Python callback.
+
+use pyo3::exceptions::{PyKeyError, PyValueError};
+use pyo3::prelude::*;
+use pyo3::types::PyDict;
+use std::time::Duration;
+use uvrp_engine::solvers::{random::RandomParams, saga::SagaParams};
+use uvrp_engine::{evaluate, Evaluator, Limits, Point, Problem, Progress, Solution, SolveOutput};
+
+/// An engine-side problem: built once from plain arrays, shared read-only by every call.
+#[pyclass(frozen, name = "Problem", module = "uvrp._engine")]
+struct PyProblem {
+    inner: Problem,
+}
+
+#[pymethods]
+impl PyProblem {
+    #[new]
+    #[allow(clippy::too_many_arguments)]
+    fn new(
+        depots: Vec<Point>,
+        pickups: Vec<Point>,
+        deliveries: Vec<Point>,
+        weights: Vec<f64>,
+        capacity: f64,
+        speed: f64,
+        pickup_time: f64,
+        dropoff_time: f64,
+    ) -> PyResult<Self> {
+        Problem::new(depots, pickups, deliveries, weights, capacity, speed, pickup_time, dropoff_time)
+            .map(|inner| PyProblem { inner })
+            .map_err(|e| PyValueError::new_err(e.0))
+    }
+
+    #[getter]
+    fn num_drones(&self) -> usize {
+        self.inner.num_drones()
+    }
+    #[getter]
+    fn num_missions(&self) -> usize {
+        self.inner.num_missions()
+    }
+    /// `c_i` for every mission.
+    #[getter]
+    fn required(&self) -> Vec<usize> {
+        self.inner.required_all().to_vec()
+    }
+}
+
+fn to_solution(p: &Problem, order: Vec<usize>, drones: Vec<Vec<usize>>) -> PyResult<Solution> {
+    Solution::from_lists(p, order, &drones).map_err(|e| PyValueError::new_err(e.0))
+}
+
+/// Raises ValueError naming the mission if the solution is invalid.
+#[pyfunction]
+fn check_solution(problem: &PyProblem, order: Vec<usize>, drones: Vec<Vec<usize>>) -> PyResult<()> {
+    to_solution(&problem.inner, order, drones).map(|_| ())
+}
+
+/// Detailed evaluation as a dict of plain lists (see `uvrp.evaluation`).
+#[pyfunction]
+fn evaluate_solution<'py>(
+    py: Python<'py>,
+    problem: &PyProblem,
+    order: Vec<usize>,
+    drones: Vec<Vec<usize>>,
+) -> PyResult<Bound<'py, PyDict>> {
+    let p = &problem.inner;
+    let s = to_solution(p, order, drones)?;
+    let e = evaluate(p, &s);
+    let d = PyDict::new(py);
+    d.set_item("distance", e.cost.distance)?;
+    d.set_item("time", e.cost.time)?;
+    d.set_item("drone_distance", e.drone_distance)?;
+    d.set_item("drone_waiting", e.drone_waiting)?;
+    d.set_item("drone_finish", e.drone_finish)?;
+    d.set_item("drone_missions", e.drone_missions)?;
+    d.set_item("mission_start", e.mission_start)?;
+    d.set_item("mission_end", e.mission_end)?;
+    let o = p.offsets();
+    let arrivals: Vec<Vec<f64>> = (0..p.num_missions()).map(|i| e.arrival[o[i]..o[i + 1]].to_vec()).collect();
+    d.set_item("arrival", arrivals)?;
+    Ok(d)
+}
+
+/// Evaluates one solution `repeats` times without the GIL and returns the seconds taken
+/// (for benchmarks: measures the engine, not the binding).
+#[pyfunction]
+fn time_evaluations(py: Python<'_>, problem: &PyProblem, order: Vec<usize>, drones: Vec<Vec<usize>>, repeats: u64) -> PyResult<f64> {
+    let p = &problem.inner;
+    let s = to_solution(p, order, drones)?;
+    Ok(py.detach(|| {
+        let mut ev = Evaluator::new(p);
+        let start = std::time::Instant::now();
+        let mut sink = 0.0;
+        for _ in 0..repeats {
+            let c = ev.cost(p, std::hint::black_box(&s.order), std::hint::black_box(&s.groups));
+            sink += c.time;
+        }
+        std::hint::black_box(sink);
+        start.elapsed().as_secs_f64()
+    }))
+}
+
+fn set_from<T: for<'a, 'py> FromPyObject<'a, 'py>>(d: &Bound<'_, PyDict>, key: &str, slot: &mut T) -> PyResult<()> {
+    if let Some(v) = d.get_item(key)? {
+        *slot = v.extract().map_err(|_| PyValueError::new_err(format!("{key}: has the wrong type")))?;
+        d.del_item(key)?;
+    }
+    Ok(())
+}
+
+fn saga_params(d: &Bound<'_, PyDict>) -> PyResult<SagaParams> {
+    let mut p = SagaParams::default();
+    set_from(d, "ga_iterations", &mut p.ga_iterations)?;
+    set_from(d, "sa_iterations", &mut p.sa_iterations)?;
+    set_from(d, "alternations", &mut p.alternations)?;
+    set_from(d, "population", &mut p.population)?;
+    set_from(d, "children_per_pair", &mut p.children_per_pair)?;
+    set_from(d, "selection_ratio", &mut p.selection_ratio)?;
+    set_from(d, "mutation_rate", &mut p.mutation_rate)?;
+    set_from(d, "reinsertion_ratio", &mut p.reinsertion_ratio)?;
+    set_from(d, "cooling", &mut p.cooling)?;
+    set_from(d, "start_temperature", &mut p.start_temperature)?;
+    set_from(d, "sa_elite", &mut p.sa_elite)?;
+    p.validate().map_err(PyValueError::new_err)?;
+    Ok(p)
+}
+
+fn random_params(d: &Bound<'_, PyDict>) -> PyResult<RandomParams> {
+    let mut p = RandomParams::default();
+    set_from(d, "population", &mut p.population)?;
+    Ok(p)
+}
+
+/// Default parameters of a solver, as a dict.
+#[pyfunction]
+fn default_params<'py>(py: Python<'py>, solver: &str) -> PyResult<Bound<'py, PyDict>> {
+    let d = PyDict::new(py);
+    match solver {
+        "random" => d.set_item("population", RandomParams::default().population)?,
+        "saga" => {
+            let p = SagaParams::default();
+            d.set_item("ga_iterations", p.ga_iterations)?;
+            d.set_item("sa_iterations", p.sa_iterations)?;
+            d.set_item("alternations", p.alternations)?;
+            d.set_item("population", p.population)?;
+            d.set_item("children_per_pair", p.children_per_pair)?;
+            d.set_item("selection_ratio", p.selection_ratio)?;
+            d.set_item("mutation_rate", p.mutation_rate)?;
+            d.set_item("reinsertion_ratio", p.reinsertion_ratio)?;
+            d.set_item("cooling", p.cooling)?;
+            d.set_item("start_temperature", p.start_temperature)?;
+            d.set_item("sa_elite", p.sa_elite)?;
+        }
+        other => return Err(PyKeyError::new_err(format!("unknown solver '{other}'"))),
+    }
+    Ok(d)
+}
+
+enum Params {
+    Random(RandomParams),
+    Saga(SagaParams),
+}
+
+/// Runs a solver without the GIL. `callback(iteration, planned, elapsed_s, best_cost)` is called
+/// about every 0.1 s; returning False stops the run. Ctrl-C also stops it (and is re-raised).
+#[pyfunction]
+#[pyo3(signature = (problem, solver, mu, seed, params=None, time_limit=None, max_iterations=None, callback=None))]
+#[allow(clippy::too_many_arguments)]
+fn solve<'py>(
+    py: Python<'py>,
+    problem: &PyProblem,
+    solver: &str,
+    mu: f64,
+    seed: u64,
+    params: Option<&Bound<'py, PyDict>>,
+    time_limit: Option<f64>,
+    max_iterations: Option<u64>,
+    callback: Option<Py<PyAny>>,
+) -> PyResult<Bound<'py, PyDict>> {
+    if !(0.0..=1.0).contains(&mu) {
+        return Err(PyValueError::new_err(format!("mu: must be in [0, 1], got {mu}")));
+    }
+    if let Some(t) = time_limit {
+        if !(t.is_finite() && t >= 0.0) {
+            return Err(PyValueError::new_err(format!("time_limit: must be a non-negative number of seconds, got {t}")));
+        }
+    }
+    let given = match params {
+        Some(d) => d.copy()?,
+        None => PyDict::new(py),
+    };
+    let parsed = match solver {
+        "random" => Params::Random(random_params(&given)?),
+        "saga" => Params::Saga(saga_params(&given)?),
+        other => return Err(PyKeyError::new_err(format!("unknown solver '{other}'"))),
+    };
+    if let Some((k, _)) = given.iter().next() {
+        return Err(PyValueError::new_err(format!("{solver}: unknown parameter {k}")));
+    }
+    let limits = Limits { time_limit: time_limit.map(Duration::from_secs_f64), max_iterations };
+    let p = &problem.inner;
+    let mut raised: Option<PyErr> = None;
+    let out: SolveOutput = py.detach(|| {
+        let mut observe = |pr: &Progress| -> bool {
+            Python::attach(|py| {
+                if let Err(e) = py.check_signals() {
+                    raised = Some(e);
+                    return false;
+                }
+                let Some(cb) = callback.as_ref() else { return true };
+                match cb.call1(py, (pr.iteration, pr.planned, pr.elapsed, pr.best_cost)) {
+                    Ok(r) => !matches!(r.bind(py).extract::<bool>(), Ok(false)),
+                    Err(e) => {
+                        raised = Some(e);
+                        false
+                    }
+                }
+            })
+        };
+        match &parsed {
+            Params::Random(rp) => uvrp_engine::solvers::random::solve(p, rp, mu, seed, limits, Some(&mut observe)),
+            Params::Saga(sp) => uvrp_engine::solvers::saga::solve(p, sp, mu, seed, limits, Some(&mut observe)),
+        }
+    });
+    if let Some(e) = raised {
+        return Err(e);
+    }
+    let d = PyDict::new(py);
+    d.set_item("order", out.solution.order.clone())?;
+    d.set_item("drones", out.solution.to_lists(p))?;
+    d.set_item("distance", out.cost.distance)?;
+    d.set_item("time", out.cost.time)?;
+    d.set_item("iterations", out.iterations)?;
+    d.set_item("elapsed", out.elapsed)?;
+    d.set_item("history", out.history)?;
+    d.set_item("stopped_early", out.stopped_early)?;
+    Ok(d)
+}
+
+#[pymodule]
+fn _engine(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add_class::<PyProblem>()?;
+    m.add_function(wrap_pyfunction!(check_solution, m)?)?;
+    m.add_function(wrap_pyfunction!(evaluate_solution, m)?)?;
+    m.add_function(wrap_pyfunction!(time_evaluations, m)?)?;
+    m.add_function(wrap_pyfunction!(default_params, m)?)?;
+    m.add_function(wrap_pyfunction!(solve, m)?)?;
+    Ok(())
+}

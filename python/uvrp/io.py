@@ -1,0 +1,195 @@
+"""JSON files (SPEC section 5): reading with messages that name the bad field, and atomic
+writing so that an interrupted run never leaves a half-written file."""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+import tempfile
+from collections.abc import Mapping
+from pathlib import Path
+from typing import Any
+
+from .errors import ProblemError, SolutionError, UvrpError
+from .model import Drone, Mission, Problem, Solution
+
+PROBLEM_FORMAT = "uvrp-problem/1"
+SOLUTION_FORMAT = "uvrp-solution/1"
+
+_PROBLEM_KEYS = {"format", "capacity", "speed", "pickup_time", "dropoff_time", "drones", "missions"}
+
+
+def load_json(path: str | os.PathLike[str]) -> Any:
+    path = Path(path)
+    try:
+        text = path.read_text(encoding="utf-8")
+    except FileNotFoundError:
+        raise UvrpError(f"{path}: no such file") from None
+    except IsADirectoryError:
+        raise UvrpError(f"{path}: is a directory, not a file") from None
+    except (OSError, UnicodeDecodeError) as e:
+        raise UvrpError(f"{path}: cannot be read ({e})") from None
+    try:
+        return json.loads(text)
+    except json.JSONDecodeError as e:
+        raise UvrpError(f"{path}: not valid JSON (line {e.lineno}, column {e.colno}: {e.msg})") from None
+
+
+def write_json(path: str | os.PathLike[str], data: Any) -> Path:
+    """Writes `data` to a temporary file beside `path`, then renames it into place."""
+    path = Path(path)
+    text = json.dumps(data, indent=2, allow_nan=False) + "\n"
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
+    try:
+        with os.fdopen(fd, "w", encoding="utf-8") as f:
+            f.write(text)
+            f.flush()
+            os.fsync(f.fileno())
+        os.replace(tmp, path)
+    except BaseException:
+        os.unlink(tmp)
+        raise
+    return path
+
+
+def _number(value: Any, where: str, err: type[UvrpError]) -> float:
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        raise err(f"{where}: must be a number, got {json.dumps(value)}")
+    if not math.isfinite(value):
+        raise err(f"{where}: must be finite, got {value}")
+    return float(value)
+
+
+def _point(value: Any, where: str) -> tuple[float, float]:
+    if not isinstance(value, list) or len(value) != 2:
+        raise ProblemError(f"{where}: must be a list [x, y] of two numbers")
+    return (_number(value[0], f"{where}[0]", ProblemError), _number(value[1], f"{where}[1]", ProblemError))
+
+
+def _field(obj: Mapping[str, Any], key: str, where: str) -> Any:
+    if key not in obj:
+        raise ProblemError(f"{where}.{key}: missing" if where else f"{key}: missing")
+    return obj[key]
+
+
+def _objects(data: Mapping[str, Any], key: str) -> list[Mapping[str, Any]]:
+    items = _field(data, key, "")
+    if not isinstance(items, list):
+        raise ProblemError(f"{key}: must be a list")
+    for j, item in enumerate(items):
+        if not isinstance(item, dict):
+            raise ProblemError(f"{key}[{j}]: must be an object")
+    return items
+
+
+def problem_from_dict(data: Any) -> Problem:
+    if not isinstance(data, dict):
+        raise ProblemError("problem: the file must hold a JSON object")
+    fmt = data.get("format", PROBLEM_FORMAT)
+    if fmt != PROBLEM_FORMAT:
+        raise ProblemError(f"format: expected {PROBLEM_FORMAT!r}, got {fmt!r}")
+    drones = [
+        Drone(_point(_field(d, "depot", f"drones[{k}]"), f"drones[{k}].depot"),
+              {x: v for x, v in d.items() if x != "depot"})
+        for k, d in enumerate(_objects(data, "drones"))
+    ]
+    missions = [
+        Mission(
+            _point(_field(d, "pickup", f"missions[{i}]"), f"missions[{i}].pickup"),
+            _point(_field(d, "delivery", f"missions[{i}]"), f"missions[{i}].delivery"),
+            _number(_field(d, "weight", f"missions[{i}]"), f"missions[{i}].weight", ProblemError),
+            {x: v for x, v in d.items() if x not in ("pickup", "delivery", "weight")},
+        )
+        for i, d in enumerate(_objects(data, "missions"))
+    ]
+    scalars = {
+        key: _number(data[key], key, ProblemError)
+        for key in ("capacity", "speed", "pickup_time", "dropoff_time")
+        if key in data
+    }
+    for key in ("capacity", "speed"):
+        if key not in scalars:
+            raise ProblemError(f"{key}: missing")
+    extra = {k: v for k, v in data.items() if k not in _PROBLEM_KEYS}
+    return Problem(drones, missions, extra=extra, **scalars)
+
+
+def problem_to_dict(problem: Problem) -> dict[str, Any]:
+    return {
+        "format": PROBLEM_FORMAT,
+        "capacity": problem.capacity,
+        "speed": problem.speed,
+        "pickup_time": problem.pickup_time,
+        "dropoff_time": problem.dropoff_time,
+        "drones": [{"depot": list(d.depot), **d.extra} for d in problem.drones],
+        "missions": [
+            {"pickup": list(m.pickup), "delivery": list(m.delivery), "weight": m.weight, **m.extra}
+            for m in problem.missions
+        ],
+        **problem.extra,
+    }
+
+
+def read_problem(path: str | os.PathLike[str]) -> Problem:
+    data = load_json(path)
+    try:
+        return problem_from_dict(data)
+    except UvrpError as e:
+        raise ProblemError(f"{path}: {e}") from None
+
+
+def write_problem(path: str | os.PathLike[str], problem: Problem) -> Path:
+    return write_json(path, problem_to_dict(problem))
+
+
+def _index_list(value: Any, where: str) -> list[int]:
+    if not isinstance(value, list) or not all(isinstance(x, int) and not isinstance(x, bool) for x in value):
+        raise SolutionError(f"{where}: must be a list of integer indices")
+    if any(x < 0 for x in value):
+        raise SolutionError(f"{where}: indices must be non-negative")
+    return value
+
+
+def solution_from_dict(data: Any, problem: Problem | None = None) -> Solution:
+    if not isinstance(data, dict):
+        raise SolutionError("solution: the file must hold a JSON object")
+    fmt = data.get("format", SOLUTION_FORMAT)
+    if fmt != SOLUTION_FORMAT:
+        raise SolutionError(f"format: expected {SOLUTION_FORMAT!r}, got {fmt!r}")
+    for key in ("order", "drones"):
+        if key not in data:
+            raise SolutionError(f"{key}: missing")
+    order = _index_list(data["order"], "order")
+    if not isinstance(data["drones"], list):
+        raise SolutionError("drones: must be a list of drone groups")
+    drones = [_index_list(g, f"drones[{i}]") for i, g in enumerate(data["drones"])]
+    solution = Solution(order, drones)
+    if problem is not None:
+        solution.check(problem)
+    return solution
+
+
+def solution_to_dict(solution: Solution, objective: Any = None, **extra: Any) -> dict[str, Any]:
+    data: dict[str, Any] = {
+        "format": SOLUTION_FORMAT,
+        "order": list(solution.order),
+        "drones": [list(g) for g in solution.drones],
+    }
+    if objective is not None:
+        data["objective"] = objective.to_dict()
+    data.update(extra)
+    return data
+
+
+def read_solution(path: str | os.PathLike[str], problem: Problem | None = None) -> Solution:
+    data = load_json(path)
+    try:
+        return solution_from_dict(data, problem)
+    except UvrpError as e:
+        raise SolutionError(f"{path}: {e}") from None
+
+
+def write_solution(path: str | os.PathLike[str], solution: Solution, objective: Any = None, **extra: Any) -> Path:
+    return write_json(path, solution_to_dict(solution, objective, **extra))

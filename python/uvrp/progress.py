@@ -1,0 +1,32 @@
+"""Progress bars on stderr (tqdm) that `--quiet` turns off."""
+
+from __future__ import annotations
+
+import sys
+from collections.abc import Iterator
+from contextlib import contextmanager
+
+from tqdm import tqdm
+
+from .solve import Progress
+
+
+@contextmanager
+def bar(description: str, total: int | None, quiet: bool = False, unit: str = "it") -> Iterator[tqdm]:
+    with tqdm(total=total, desc=description, unit=unit, disable=quiet, file=sys.stderr,
+              leave=False, dynamic_ncols=True) as b:
+        yield b
+
+
+class SolverBar:
+    """A `solve(progress=...)` callback that draws a bar of iterations with the best J."""
+
+    def __init__(self, b: tqdm) -> None:
+        self.bar = b
+
+    def __call__(self, p: Progress) -> None:
+        if p.planned is not None and self.bar.total != p.planned:
+            self.bar.total = p.planned
+        self.bar.n = p.iteration
+        self.bar.set_postfix_str(f"best J {p.best_cost:.2f}", refresh=False)
+        self.bar.refresh()

@@ -1,0 +1,115 @@
+"""One front door over every solver: `solve(problem, solver=...) -> Result`."""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass, field
+from types import MappingProxyType
+from typing import Any
+
+from . import _engine
+from .errors import UvrpError
+from .evaluation import DEFAULT_MU, Objective, check_mu, evaluate
+from .model import Problem, Solution
+
+#: Solvers implemented by the engine.
+ENGINE_SOLVERS = ("random", "saga")
+SOLVERS = ENGINE_SOLVERS
+DEFAULT_SOLVER = "saga"
+
+
+@dataclass(frozen=True)
+class Progress:
+    iteration: int
+    planned: int | None
+    """Iterations the solver runs without limits, if it knows."""
+    elapsed_s: float
+    best_cost: float
+
+
+ProgressCallback = Callable[[Progress], "bool | None"]
+"""Called about every 0.1 s; returning False stops the solver early."""
+
+
+@dataclass(frozen=True)
+class Result:
+    solver: str
+    solution: Solution
+    objective: Objective
+    seed: int
+    runtime_s: float
+    iterations: int
+    stopped_early: bool
+    """A time or iteration limit, or the callback, ended the run before its natural end."""
+    history: tuple[tuple[int, float, float], ...] = ()
+    """`(iteration, elapsed s, J)` each time the best solution improved."""
+    params: Mapping[str, Any] = field(default_factory=dict)
+
+    @property
+    def cost(self) -> float:
+        return self.objective.cost
+
+    def summary(self) -> str:
+        o = self.objective
+        stop = ", stopped early" if self.stopped_early else ""
+        return (
+            f"{self.solver}: J {o.cost:.2f} (mu {o.mu:g}), J_time {o.time:.2f} s, J_dist {o.distance:.2f} m"
+            f" | {self.iterations} iterations in {self.runtime_s:.2f} s{stop}, seed {self.seed}"
+        )
+
+
+def default_params(solver: str) -> dict[str, Any]:
+    """The solver's parameters and their defaults (for `saga`, the paper's table)."""
+    if solver not in SOLVERS:
+        raise UvrpError(f"solver: unknown solver {solver!r} (known: {', '.join(SOLVERS)})")
+    return dict(_engine.default_params(solver))
+
+
+def solve(
+    problem: Problem,
+    solver: str = DEFAULT_SOLVER,
+    *,
+    mu: float = DEFAULT_MU,
+    seed: int = 0,
+    time_limit: float | None = None,
+    max_iterations: int | None = None,
+    params: Mapping[str, Any] | None = None,
+    progress: ProgressCallback | None = None,
+) -> Result:
+    """Solves `problem` and returns the best plan found, checked and evaluated exactly.
+
+    `time_limit` is in seconds of wall time; `max_iterations` counts the solver's own
+    iterations (see `default_params`); `params` overrides solver parameters by name.
+    """
+    mu = check_mu(mu)
+    full = {**default_params(solver), **(params or {})}
+    if not isinstance(seed, int) or seed < 0:
+        raise UvrpError(f"seed: must be a non-negative integer, got {seed}")
+    if time_limit is not None and not (isinstance(time_limit, (int, float)) and math.isfinite(time_limit) and time_limit >= 0):
+        raise UvrpError(f"time_limit: must be a non-negative number of seconds, got {time_limit}")
+    if max_iterations is not None and (not isinstance(max_iterations, int) or max_iterations < 1):
+        raise UvrpError(f"max_iterations: must be a positive integer, got {max_iterations}")
+
+    callback = None
+    if progress is not None:
+        def callback(iteration: int, planned: int | None, elapsed: float, best: float) -> bool:
+            return progress(Progress(iteration, planned, elapsed, best)) is not False
+
+    try:
+        raw = _engine.solve(problem.engine, solver, mu, seed, dict(params or {}), time_limit, max_iterations, callback)
+    except ValueError as e:
+        raise UvrpError(f"{solver}: {e}") from None
+    solution = Solution(raw["order"], raw["drones"])
+    solution.check(problem)  # the independent check: no solver output goes unchecked
+    return Result(
+        solver=solver,
+        solution=solution,
+        objective=evaluate(problem, solution, mu).objective,
+        seed=seed,
+        runtime_s=raw["elapsed"],
+        iterations=raw["iterations"],
+        stopped_early=raw["stopped_early"],
+        history=tuple(tuple(h) for h in raw["history"]),
+        params=MappingProxyType(full),
+    )
