@@ -16,6 +16,7 @@ PAPER_DISTANCE_MEAN_M = 2.0
 PAPER_DISTANCE_STD_M = 4.0
 PAPER_SPEED_M_S = 0.5
 PAPER_MAX_WEIGHT = 3
+COORDINATE_DECIMALS = 6
 
 
 def generate(preset: str = "paper", drones: int = 4, missions: int = 60, seed: int = 0) -> Problem:
@@ -36,6 +37,9 @@ def generate(preset: str = "paper", drones: int = 4, missions: int = 60, seed: i
     angle = rng.uniform(0.0, 2.0 * np.pi, size=missions)
     offset = np.column_stack([radius * np.cos(angle), radius * np.sin(angle)])
     deliveries = np.clip(pickups + offset, 0.0, side)
+    # Micrometre rounding hides last-bit differences between maths libraries, so a seed
+    # gives the same file on every machine.
+    depots, pickups, deliveries = (np.round(a, COORDINATE_DECIMALS) for a in (depots, pickups, deliveries))
     weights = rng.integers(1, min(PAPER_MAX_WEIGHT, drones) + 1, size=missions)
     return Problem(
         drones=tuple(Drone(tuple(p)) for p in depots.tolist()),

@@ -36,10 +36,10 @@ def load_json(path: str | os.PathLike[str]) -> Any:
         raise UvrpError(f"{path}: not valid JSON (line {e.lineno}, column {e.colno}: {e.msg})") from None
 
 
-def write_json(path: str | os.PathLike[str], data: Any) -> Path:
-    """Writes `data` to a temporary file beside `path`, then renames it into place."""
+def write_text(path: str | os.PathLike[str], text: str) -> Path:
+    """Writes `text` to a temporary file beside `path`, then renames it into place, so the
+    file is either the old one or the whole new one."""
     path = Path(path)
-    text = json.dumps(data, indent=2, allow_nan=False) + "\n"
     path.parent.mkdir(parents=True, exist_ok=True)
     fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
     try:
@@ -52,6 +52,10 @@ def write_json(path: str | os.PathLike[str], data: Any) -> Path:
         os.unlink(tmp)
         raise
     return path
+
+
+def write_json(path: str | os.PathLike[str], data: Any) -> Path:
+    return write_text(path, json.dumps(data, indent=2, allow_nan=False) + "\n")
 
 
 def _number(value: Any, where: str, err: type[UvrpError]) -> float:

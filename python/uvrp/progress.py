@@ -13,7 +13,7 @@ from .solve import Progress
 
 @contextmanager
 def bar(description: str, total: int | None, quiet: bool = False, unit: str = "it") -> Iterator[tqdm]:
-    with tqdm(total=total, desc=description, unit=unit, disable=quiet, file=sys.stderr,
+    with tqdm(total=total, desc=description, unit=unit, disable=True if quiet else None, file=sys.stderr,
               leave=False, dynamic_ncols=True) as b:
         yield b
 

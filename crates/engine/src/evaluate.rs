@@ -24,9 +24,13 @@ impl Cost {
 
 /// What a walk reports besides the cost; every method defaults to doing nothing.
 pub trait Recorder {
-    /// Drone `drone` (slot `slot` of the flat groups) reaches the pickup of `mission`.
+    /// Drone `drone` (slot `slot` of the flat groups) flies `leg` metres empty and reaches the
+    /// pickup of `mission` at `time`.
     #[inline]
-    fn arrival(&mut self, _mission: usize, _slot: usize, _drone: usize, _time: f64) {}
+    fn arrival(&mut self, _mission: usize, _slot: usize, _drone: usize, _leg: f64, _time: f64) {}
+    /// Drone `drone` flies `leg` metres back to its depot.
+    #[inline]
+    fn home(&mut self, _drone: usize, _leg: f64) {}
     #[inline]
     fn mission(&mut self, _mission: usize, _start: f64, _end: f64) {}
 }
@@ -34,18 +38,21 @@ pub trait Recorder {
 struct Nothing;
 impl Recorder for Nothing {}
 
+#[derive(Debug, Clone, Copy, Default)]
+struct DroneState {
+    node: usize,
+    free: f64,
+}
+
 /// Reusable scratch space so that evaluating in a loop allocates nothing.
 #[derive(Debug, Clone)]
 pub struct Evaluator {
-    pos: Vec<usize>,
-    free: Vec<f64>,
-    dist: Vec<f64>,
+    drones: Vec<DroneState>,
 }
 
 impl Evaluator {
     pub fn new(problem: &Problem) -> Self {
-        let n = problem.num_drones();
-        Evaluator { pos: vec![0; n], free: vec![0.0; n], dist: vec![0.0; n] }
+        Evaluator { drones: vec![DroneState::default(); problem.num_drones()] }
     }
 
     /// Cost of `(order, groups)`, which must be valid (see [`crate::solution::check`]).
@@ -55,44 +62,51 @@ impl Evaluator {
     }
 
     fn walk<R: Recorder>(&mut self, p: &Problem, order: &[usize], groups: &[u32], rec: &mut R) -> Cost {
-        let n = p.num_drones();
-        let v = p.speed();
-        for k in 0..n {
-            self.pos[k] = p.depot_node(k);
-            self.free[k] = 0.0;
-            self.dist[k] = 0.0;
+        let (pickup_time, dropoff_time) = (p.pickup_time(), p.dropoff_time());
+        for (k, d) in self.drones.iter_mut().enumerate() {
+            *d = DroneState { node: p.depot_node(k), free: 0.0 };
         }
+        // Every slot flies its mission's loaded leg whatever the plan, so J_dist is that
+        // constant plus the empty legs; this keeps per-drone sums out of the hot loop.
+        let mut empty_legs = 0.0;
         let offsets = p.offsets();
         for &i in order {
             let (lo, hi) = (offsets[i], offsets[i + 1]);
-            let loaded = p.loaded(i);
+            let group = &groups[lo..hi];
             let mut start = 0.0f64;
-            for slot in lo..hi {
-                let k = groups[slot] as usize;
-                let leg = p.approach(self.pos[k], i);
-                let arrive = self.free[k] + leg / v;
-                rec.arrival(i, slot, k, arrive);
-                start = start.max(arrive);
-                self.dist[k] += leg + loaded;
+            for (slot, &k) in (lo..hi).zip(group) {
+                let d = &mut self.drones[k as usize];
+                let [leg, leg_time] = p.approach(d.node, i);
+                let arrive = d.free + leg_time;
+                empty_legs += leg;
+                rec.arrival(i, slot, k as usize, leg, arrive);
+                // Not f64::max: times are never NaN, and this compiles to one instruction.
+                if arrive > start {
+                    start = arrive;
+                }
             }
-            let end = start + p.pickup_time() + loaded / v + p.dropoff_time();
+            let end = start + pickup_time + p.carry_time(i) + dropoff_time;
             rec.mission(i, start, end);
             let at = p.delivery_node(i);
-            for &k in &groups[lo..hi] {
-                self.pos[k as usize] = at;
-                self.free[k as usize] = end;
+            for &k in group {
+                let d = &mut self.drones[k as usize];
+                d.node = at;
+                d.free = end;
             }
         }
         let mut cost = Cost::default();
-        for k in 0..n {
-            if self.pos[k] != p.depot_node(k) {
-                let back = p.home(self.pos[k], k);
-                self.dist[k] += back;
-                self.free[k] += back / v;
-                cost.time = cost.time.max(self.free[k]);
+        for (k, d) in self.drones.iter_mut().enumerate() {
+            if d.node != p.depot_node(k) {
+                let back = p.home(d.node, k);
+                rec.home(k, back);
+                empty_legs += back;
+                d.free += back / p.speed();
+                if d.free > cost.time {
+                    cost.time = d.free;
+                }
             }
-            cost.distance += self.dist[k];
         }
+        cost.distance = p.total_loaded() + empty_legs;
         cost
     }
 }
@@ -118,11 +132,17 @@ struct Detail {
     arrival: Vec<f64>,
     start: Vec<f64>,
     end: Vec<f64>,
+    dist: Vec<f64>,
+    loaded: Vec<f64>,
 }
 
 impl Recorder for Detail {
-    fn arrival(&mut self, _mission: usize, slot: usize, _drone: usize, time: f64) {
+    fn arrival(&mut self, mission: usize, slot: usize, drone: usize, leg: f64, time: f64) {
         self.arrival[slot] = time;
+        self.dist[drone] += leg + self.loaded[mission];
+    }
+    fn home(&mut self, drone: usize, leg: f64) {
+        self.dist[drone] += leg;
     }
     fn mission(&mut self, mission: usize, start: f64, end: f64) {
         self.start[mission] = start;
@@ -133,7 +153,13 @@ impl Recorder for Detail {
 /// Detailed evaluation of a valid solution.
 pub fn evaluate(problem: &Problem, s: &Solution) -> Evaluation {
     let (n, m) = (problem.num_drones(), problem.num_missions());
-    let mut rec = Detail { arrival: vec![0.0; s.groups.len()], start: vec![0.0; m], end: vec![0.0; m] };
+    let mut rec = Detail {
+        arrival: vec![0.0; s.groups.len()],
+        start: vec![0.0; m],
+        end: vec![0.0; m],
+        dist: vec![0.0; n],
+        loaded: (0..m).map(|i| problem.loaded(i)).collect(),
+    };
     let mut ev = Evaluator::new(problem);
     let cost = ev.walk(problem, &s.order, &s.groups, &mut rec);
     let mut waiting = vec![0.0; n];
@@ -146,10 +172,10 @@ pub fn evaluate(problem: &Problem, s: &Solution) -> Evaluation {
             flown[k] += 1;
         }
     }
-    let finish = (0..n).map(|k| if flown[k] > 0 { ev.free[k] } else { 0.0 }).collect();
+    let finish = (0..n).map(|k| if flown[k] > 0 { ev.drones[k].free } else { 0.0 }).collect();
     Evaluation {
         cost,
-        drone_distance: ev.dist,
+        drone_distance: rec.dist,
         drone_waiting: waiting,
         drone_finish: finish,
         drone_missions: flown,

@@ -50,8 +50,14 @@ pub struct Problem {
     required: Vec<usize>,
     offsets: Vec<usize>,
     loaded: Vec<f64>,
-    /// `(n + m) x m`: from node to pickup `i`, if small enough to store.
-    approach: Option<Vec<f64>>,
+    /// `|x_i - y_i| / v`, flying time of the loaded leg.
+    carry_time: Vec<f64>,
+    /// `sum_i c_i |x_i - y_i|`: loaded metres every plan flies.
+    total_loaded: f64,
+    /// `(n + m) x m` entries `[distance, distance / v]` from a node to pickup `i`, if small
+    /// enough to store. Storing the time too keeps divisions (slow, and the evaluation's
+    /// bottleneck) out of the hot loop while giving bit-identical values.
+    approach: Option<Vec<[f64; 2]>>,
 }
 
 impl Problem {
@@ -115,7 +121,9 @@ impl Problem {
         for &c in &required {
             offsets.push(offsets.last().unwrap() + c);
         }
-        let loaded = (0..m).map(|i| distance(pickups[i], deliveries[i])).collect();
+        let loaded: Vec<f64> = (0..m).map(|i| distance(pickups[i], deliveries[i])).collect();
+        let carry_time = loaded.iter().map(|d| d / speed).collect();
+        let total_loaded = loaded.iter().zip(&required).map(|(d, &c)| d * c as f64).sum();
         let mut problem = Problem {
             depots,
             pickups,
@@ -128,13 +136,18 @@ impl Problem {
             required,
             offsets,
             loaded,
+            carry_time,
+            total_loaded,
             approach: None,
         };
         if (n + m) * m <= MAX_TABLE_ENTRIES {
             let mut table = Vec::with_capacity((n + m) * m);
             for node in 0..n + m {
                 let from = problem.node_point(node);
-                table.extend(problem.pickups.iter().map(|&p| distance(from, p)));
+                table.extend(problem.pickups.iter().map(|&p| {
+                    let d = distance(from, p);
+                    [d, d / speed]
+                }));
             }
             problem.approach = Some(table);
         }
@@ -195,6 +208,17 @@ impl Problem {
         self.loaded[mission]
     }
 
+    /// `sum_i c_i |x_i - y_i|`, the loaded metres of any plan.
+    pub fn total_loaded(&self) -> f64 {
+        self.total_loaded
+    }
+
+    /// `|x_i - y_i| / v`.
+    #[inline]
+    pub fn carry_time(&self, mission: usize) -> f64 {
+        self.carry_time[mission]
+    }
+
     /// Node of drone `k`'s depot.
     #[inline]
     pub fn depot_node(&self, drone: usize) -> usize {
@@ -214,12 +238,15 @@ impl Problem {
         }
     }
 
-    /// Distance from a node to mission `i`'s pickup.
+    /// Distance from a node to mission `i`'s pickup, and the time to fly it.
     #[inline]
-    pub fn approach(&self, node: usize, mission: usize) -> f64 {
+    pub fn approach(&self, node: usize, mission: usize) -> [f64; 2] {
         match &self.approach {
             Some(t) => t[node * self.pickups.len() + mission],
-            None => distance(self.node_point(node), self.pickups[mission]),
+            None => {
+                let d = distance(self.node_point(node), self.pickups[mission]);
+                [d, d / self.speed]
+            }
         }
     }
 
@@ -258,8 +285,8 @@ mod tests {
         let p = tiny(vec![1.0, 2.0], 2).unwrap();
         assert_eq!(p.offsets(), &[0, 1, 3]);
         assert_eq!(p.loaded(0), 2.0);
-        assert_eq!(p.approach(p.depot_node(1), 0), 1.0);
-        assert_eq!(p.approach(p.delivery_node(0), 1), 2.0);
+        assert_eq!(p.approach(p.depot_node(1), 0), [1.0, 2.0]);
+        assert_eq!(p.approach(p.delivery_node(0), 1), [2.0, 4.0]);
         assert!((p.home(p.delivery_node(1), 0) - 5f64.sqrt()).abs() < 1e-12);
     }
 

@@ -199,7 +199,7 @@ fn solve<'py>(
         other => return Err(PyKeyError::new_err(format!("unknown solver '{other}'"))),
     };
     if let Some((k, _)) = given.iter().next() {
-        return Err(PyValueError::new_err(format!("{solver}: unknown parameter {k}")));
+        return Err(PyValueError::new_err(format!("unknown parameter '{k}'")));
     }
     let limits = Limits { time_limit: time_limit.map(Duration::from_secs_f64), max_iterations };
     let p = &problem.inner;

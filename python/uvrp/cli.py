@@ -1,0 +1,183 @@
+"""The `uvrp` command. Every error is one line on stderr with exit code 2; output files are
+written atomically, so a failed run leaves none half-written."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+from typing import Any
+
+from . import __version__
+from .errors import UvrpError
+from .evaluation import DEFAULT_MU, evaluate
+from .generate import PRESETS, generate
+from .io import read_problem, read_solution, write_problem, write_solution, problem_to_dict
+from .progress import SolverBar, bar
+from .solve import DEFAULT_SOLVER, SOLVERS, solve
+
+
+def _param(text: str) -> tuple[str, Any]:
+    key, sep, value = text.partition("=")
+    if not sep or not key:
+        raise argparse.ArgumentTypeError(f"expected KEY=VALUE, got {text!r}")
+    try:
+        return key, json.loads(value)
+    except json.JSONDecodeError:
+        return key, value
+
+
+def _not_an_input(output: Path | None, *inputs: Path) -> None:
+    if output is None:
+        return
+    for path in inputs:
+        if path.exists() and output.exists() and output.resolve() == path.resolve():
+            raise UvrpError(f"-o {output}: refusing to overwrite the input file")
+
+
+def cmd_generate(a: argparse.Namespace) -> int:
+    problem = generate(a.preset, a.drones, a.missions, a.seed)
+    if a.output:
+        write_problem(a.output, problem)
+        if not a.quiet:
+            print(f"wrote {a.output}: {a.drones} drones, {a.missions} missions", file=sys.stderr)
+    else:
+        print(json.dumps(problem_to_dict(problem), indent=2))
+    return 0
+
+
+def cmd_solve(a: argparse.Namespace) -> int:
+    _not_an_input(a.output, a.problem)
+    problem = read_problem(a.problem)
+    with bar(f"{a.solver}", None, a.quiet) as b:
+        result = solve(problem, a.solver, mu=a.mu, seed=a.seed, time_limit=a.time_limit,
+                       max_iterations=a.max_iterations, params=dict(a.param), progress=SolverBar(b))
+    if a.output:
+        write_solution(a.output, result.solution, result.objective, solver=a.solver, seed=a.seed)
+    if a.json:
+        print(json.dumps({"solver": a.solver, **result.objective.to_dict(), "runtime_s": result.runtime_s,
+                          "iterations": result.iterations}))
+    elif not a.quiet or not a.output:
+        print(result.summary())
+    return 0
+
+
+def cmd_evaluate(a: argparse.Namespace) -> int:
+    problem = read_problem(a.problem)
+    solution = read_solution(a.solution, problem)
+    ev = evaluate(problem, solution, a.mu)
+    if a.json:
+        o = ev.objective
+        print(json.dumps({"distance": o.distance, "time": o.time, "cost": o.cost, "mu": o.mu}))
+    else:
+        print(ev.summary())
+    return 0
+
+
+def cmd_table2(a: argparse.Namespace) -> int:
+    from .experiments import table2
+    from .experiments.runners import ProcessRunner
+
+    sizes = table2.SIZES if not a.sizes else tuple(_size(s) for s in a.sizes)
+    todo = a.instances * len(sizes)
+    with bar("table2 instances", todo, a.quiet, unit="inst") as b:
+        result = table2.run(a.instances, sizes, seed=a.seed, mu=a.mu, runner=ProcessRunner(a.workers),
+                            on_done=lambda: b.update(1))
+    paths = result.write(a.output)
+    print(result.markdown())
+    if not a.quiet:
+        print("wrote " + ", ".join(str(p) for p in paths), file=sys.stderr)
+    return 0
+
+
+def _size(text: str) -> tuple[int, int]:
+    try:
+        n, m = (int(x) for x in text.split(","))
+    except ValueError:
+        raise UvrpError(f"--sizes: expected N,M such as 4,60, got {text!r}") from None
+    return n, m
+
+
+def cmd_demo(a: argparse.Namespace) -> int:
+    from . import demo
+
+    demo.run(a.output, seed=a.seed, quiet=a.quiet)
+    return 0
+
+
+def build_parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(prog="uvrp", description="Collaborative payload transport with drone swarms.")
+    p.add_argument("--version", action="version", version=f"uvrp {__version__}")
+    sub = p.add_subparsers(dest="command", required=True, metavar="COMMAND")
+
+    def common(q: argparse.ArgumentParser) -> None:
+        q.add_argument("--quiet", "-q", action="store_true", help="no progress output")
+
+    g = sub.add_parser("generate", help="generate a random instance")
+    g.add_argument("--preset", choices=PRESETS, default="paper")
+    g.add_argument("--drones", "-n", type=int, default=4)
+    g.add_argument("--missions", "-m", type=int, default=60)
+    g.add_argument("--seed", type=int, default=0)
+    g.add_argument("-o", "--output", type=Path, help="problem file to write (default: print JSON)")
+    common(g)
+    g.set_defaults(func=cmd_generate)
+
+    s = sub.add_parser("solve", help="solve a problem file")
+    s.add_argument("problem", type=Path)
+    s.add_argument("--solver", choices=SOLVERS, default=DEFAULT_SOLVER)
+    s.add_argument("--mu", type=float, default=DEFAULT_MU, help="weight of J_dist in J (default 0.2)")
+    s.add_argument("--seed", type=int, default=0)
+    s.add_argument("--time-limit", type=float, metavar="SEC")
+    s.add_argument("--max-iterations", type=int, metavar="N")
+    s.add_argument("--param", type=_param, action="append", default=[], metavar="KEY=VALUE",
+                   help="solver parameter, e.g. --param ga_iterations=100 (repeatable)")
+    s.add_argument("-o", "--output", type=Path, help="solution file to write")
+    s.add_argument("--json", action="store_true", help="print the objective as JSON")
+    common(s)
+    s.set_defaults(func=cmd_solve)
+
+    e = sub.add_parser("evaluate", help="evaluate a solution exactly")
+    e.add_argument("problem", type=Path)
+    e.add_argument("solution", type=Path)
+    e.add_argument("--mu", type=float, default=DEFAULT_MU)
+    e.add_argument("--json", action="store_true")
+    e.set_defaults(func=cmd_evaluate)
+
+    x = sub.add_parser("experiment", help="the paper's experiments")
+    xs = x.add_subparsers(dest="experiment", required=True, metavar="EXPERIMENT")
+    t = xs.add_parser("table2", help="SAGA against random assignment (the paper's table)")
+    t.add_argument("--instances", "-k", type=int, default=100)
+    t.add_argument("--sizes", nargs="+", metavar="N,M", help="sizes to run (default: the paper's seven)")
+    t.add_argument("--seed", type=int, default=0)
+    t.add_argument("--mu", type=float, default=DEFAULT_MU)
+    t.add_argument("--workers", type=int, default=None, help="worker processes (default: all cores)")
+    t.add_argument("-o", "--output", type=Path, default=Path("results/table2"))
+    common(t)
+    t.set_defaults(func=cmd_table2)
+
+    d = sub.add_parser("demo", help="generate, solve and compare on the embedded default")
+    d.add_argument("-o", "--output", type=Path, default=Path("uvrp-demo"))
+    d.add_argument("--seed", type=int, default=0)
+    common(d)
+    d.set_defaults(func=cmd_demo)
+    return p
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = build_parser().parse_args(argv)
+    try:
+        return args.func(args)
+    except UvrpError as e:
+        print(f"uvrp: error: {e}", file=sys.stderr)
+        return 2
+    except OSError as e:
+        print(f"uvrp: error: {e.filename or ''}: {e.strerror or e}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print("uvrp: interrupted", file=sys.stderr)
+        return 130
+
+
+if __name__ == "__main__":
+    sys.exit(main())
