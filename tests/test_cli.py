@@ -80,7 +80,7 @@ def test_refuses_to_overwrite_the_input(tmp_path, capsys):
 
 def test_solver_params_from_the_command_line(tmp_path, capsys):
     p = _write(tmp_path / "p.json", PROBLEM)
-    assert main(["solve", str(p), "--param", "ga_iterations=3", "--param", "sa_iterations=2", "--json", "-q"]) == 0
+    assert main(["solve", str(p), "--solver", "saga", "--param", "ga_iterations=3", "--param", "sa_iterations=2", "--json", "-q"]) == 0
     assert json.loads(capsys.readouterr().out)["iterations"] == 3 * 5
     assert main(["solve", str(p), "--param", "nope=1", "-q"]) == 2
     assert "unknown parameter 'nope'" in capsys.readouterr().err

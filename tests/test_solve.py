@@ -4,7 +4,7 @@ import reference
 from uvrp import UvrpError, default_params, evaluate, generate, solve
 
 
-@pytest.mark.parametrize("solver", ["random", "saga"])
+@pytest.mark.parametrize("solver", ["random", "saga", "lns"])
 def test_seeded_valid_and_exactly_evaluated(paper_small, solver):
     a = solve(paper_small, solver, seed=3)
     b = solve(paper_small, solver, seed=3)
@@ -88,7 +88,7 @@ def test_params_are_settable_and_checked(paper_small):
 
 def test_trivial_problems(line_pair):
     empty = line_pair.replace(missions=())
-    for solver in ("random", "saga"):
+    for solver in ("random", "saga", "lns"):
         r = solve(empty, solver)
         assert r.cost == 0.0 and r.solution.order == ()
         one = solve(line_pair, solver)

@@ -14,9 +14,9 @@ from .evaluation import DEFAULT_MU, Objective, check_mu, evaluate
 from .model import Problem, Solution
 
 #: Solvers implemented by the engine.
-ENGINE_SOLVERS = ("random", "saga")
+ENGINE_SOLVERS = ("random", "saga", "lns")
 SOLVERS = ENGINE_SOLVERS
-DEFAULT_SOLVER = "saga"
+DEFAULT_SOLVER = "lns"
 
 
 @dataclass(frozen=True)

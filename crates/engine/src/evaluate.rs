@@ -35,66 +35,86 @@ pub trait Recorder {
     fn mission(&mut self, _mission: usize, _start: f64, _end: f64) {}
 }
 
-struct Nothing;
+pub(crate) struct Nothing;
 impl Recorder for Nothing {}
 
-#[derive(Debug, Clone, Copy, Default)]
-struct DroneState {
-    node: usize,
-    free: f64,
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub(crate) struct DroneState {
+    pub node: usize,
+    pub free: f64,
 }
 
-/// Reusable scratch space so that evaluating in a loop allocates nothing.
-#[derive(Debug, Clone)]
-pub struct Evaluator {
-    drones: Vec<DroneState>,
+/// The state of the event walk between missions: where each drone is and when it is free,
+/// the empty metres flown so far and the latest time any drone is busy until. Solvers that
+/// evaluate incrementally snapshot and restore it; every walk goes through [`Walk::step`] and
+/// [`Walk::finish`], so incremental and full evaluations are bit-identical.
+#[derive(Debug, Clone, PartialEq)]
+pub(crate) struct Walk {
+    pub drones: Vec<DroneState>,
+    pub empty_legs: f64,
+    pub latest: f64,
 }
 
-impl Evaluator {
-    pub fn new(problem: &Problem) -> Self {
-        Evaluator { drones: vec![DroneState::default(); problem.num_drones()] }
+impl Walk {
+    pub fn new(p: &Problem) -> Self {
+        let mut w = Walk { drones: vec![DroneState::default(); p.num_drones()], empty_legs: 0.0, latest: 0.0 };
+        w.reset(p);
+        w
     }
 
-    /// Cost of `(order, groups)`, which must be valid (see [`crate::solution::check`]).
-    #[inline]
-    pub fn cost(&mut self, problem: &Problem, order: &[usize], groups: &[u32]) -> Cost {
-        self.walk(problem, order, groups, &mut Nothing)
-    }
-
-    fn walk<R: Recorder>(&mut self, p: &Problem, order: &[usize], groups: &[u32], rec: &mut R) -> Cost {
-        let (pickup_time, dropoff_time) = (p.pickup_time(), p.dropoff_time());
+    pub fn reset(&mut self, p: &Problem) {
         for (k, d) in self.drones.iter_mut().enumerate() {
             *d = DroneState { node: p.depot_node(k), free: 0.0 };
         }
-        // Every slot flies its mission's loaded leg whatever the plan, so J_dist is that
-        // constant plus the empty legs; this keeps per-drone sums out of the hot loop.
-        let mut empty_legs = 0.0;
-        let offsets = p.offsets();
-        for &i in order {
-            let (lo, hi) = (offsets[i], offsets[i + 1]);
-            let group = &groups[lo..hi];
-            let mut start = 0.0f64;
-            for (slot, &k) in (lo..hi).zip(group) {
-                let d = &mut self.drones[k as usize];
-                let [leg, leg_time] = p.approach(d.node, i);
-                let arrive = d.free + leg_time;
-                empty_legs += leg;
-                rec.arrival(i, slot, k as usize, leg, arrive);
-                // Not f64::max: times are never NaN, and this compiles to one instruction.
-                if arrive > start {
-                    start = arrive;
-                }
-            }
-            let end = start + pickup_time + p.carry_time(i) + dropoff_time;
-            rec.mission(i, start, end);
-            let at = p.delivery_node(i);
-            for &k in group {
-                let d = &mut self.drones[k as usize];
-                d.node = at;
-                d.free = end;
+        self.empty_legs = 0.0;
+        self.latest = 0.0;
+    }
+
+    pub fn restore(&mut self, from: &Walk) {
+        self.drones.copy_from_slice(&from.drones);
+        self.empty_legs = from.empty_legs;
+        self.latest = from.latest;
+    }
+
+    /// Flies mission `i` with `group` (its slots start at `lo`).
+    #[inline]
+    pub fn step<R: Recorder>(&mut self, p: &Problem, i: usize, lo: usize, group: &[u32], rec: &mut R) {
+        let mut start = 0.0f64;
+        for (slot, &k) in (lo..).zip(group) {
+            let d = &mut self.drones[k as usize];
+            let [leg, leg_time] = p.approach(d.node, i);
+            let arrive = d.free + leg_time;
+            self.empty_legs += leg;
+            rec.arrival(i, slot, k as usize, leg, arrive);
+            // Not f64::max: times are never NaN, and this compiles to one instruction.
+            if arrive > start {
+                start = arrive;
             }
         }
+        let end = start + p.pickup_time() + p.carry_time(i) + p.dropoff_time();
+        rec.mission(i, start, end);
+        let at = p.delivery_node(i);
+        for &k in group {
+            let d = &mut self.drones[k as usize];
+            d.node = at;
+            d.free = end;
+        }
+        if end > self.latest {
+            self.latest = end;
+        }
+    }
+
+    /// A lower bound on the final `J` of any plan that continues from here: loaded and empty
+    /// metres only grow, and no drone is free before it is now.
+    #[inline]
+    pub fn partial_cost(&self, p: &Problem, mu: f64) -> f64 {
+        mu * (p.total_loaded() + self.empty_legs) + (1.0 - mu) * self.latest
+    }
+
+    /// Flies every drone that left its depot home and returns the plan's cost.
+    pub fn finish<R: Recorder>(&mut self, p: &Problem, rec: &mut R) -> Cost {
         let mut cost = Cost::default();
+        let mut empty_legs = self.empty_legs;
         for (k, d) in self.drones.iter_mut().enumerate() {
             if d.node != p.depot_node(k) {
                 let back = p.home(d.node, k);
@@ -108,6 +128,36 @@ impl Evaluator {
         }
         cost.distance = p.total_loaded() + empty_legs;
         cost
+    }
+}
+
+/// Reusable scratch space so that evaluating in a loop allocates nothing.
+#[derive(Debug, Clone)]
+pub struct Evaluator {
+    walk: Walk,
+}
+
+impl Evaluator {
+    pub fn new(problem: &Problem) -> Self {
+        Evaluator { walk: Walk::new(problem) }
+    }
+
+    /// Cost of `(order, groups)`, which must be valid (see [`crate::solution::check`]).
+    #[inline]
+    pub fn cost(&mut self, problem: &Problem, order: &[usize], groups: &[u32]) -> Cost {
+        self.walk_all(problem, order, groups, &mut Nothing)
+    }
+
+    // Every slot flies its mission's loaded leg whatever the plan, so J_dist is that constant
+    // plus the empty legs; this keeps per-drone sums out of the hot loop.
+    fn walk_all<R: Recorder>(&mut self, p: &Problem, order: &[usize], groups: &[u32], rec: &mut R) -> Cost {
+        self.walk.reset(p);
+        let offsets = p.offsets();
+        for &i in order {
+            let (lo, hi) = (offsets[i], offsets[i + 1]);
+            self.walk.step(p, i, lo, &groups[lo..hi], rec);
+        }
+        self.walk.finish(p, rec)
     }
 }
 
@@ -161,7 +211,7 @@ pub fn evaluate(problem: &Problem, s: &Solution) -> Evaluation {
         loaded: (0..m).map(|i| problem.loaded(i)).collect(),
     };
     let mut ev = Evaluator::new(problem);
-    let cost = ev.walk(problem, &s.order, &s.groups, &mut rec);
+    let cost = ev.walk_all(problem, &s.order, &s.groups, &mut rec);
     let mut waiting = vec![0.0; n];
     let mut flown = vec![0usize; n];
     let offsets = problem.offsets();
@@ -172,7 +222,7 @@ pub fn evaluate(problem: &Problem, s: &Solution) -> Evaluation {
             flown[k] += 1;
         }
     }
-    let finish = (0..n).map(|k| if flown[k] > 0 { ev.drones[k].free } else { 0.0 }).collect();
+    let finish = (0..n).map(|k| if flown[k] > 0 { ev.walk.drones[k].free } else { 0.0 }).collect();
     Evaluation {
         cost,
         drone_distance: rec.dist,

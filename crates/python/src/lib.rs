@@ -6,7 +6,7 @@ use pyo3::exceptions::{PyKeyError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 use std::time::Duration;
-use uvrp_engine::solvers::{random::RandomParams, saga::SagaParams};
+use uvrp_engine::solvers::{lns::LnsParams, random::RandomParams, saga::SagaParams};
 use uvrp_engine::{evaluate, Evaluator, Limits, Point, Problem, Progress, Solution, SolveOutput};
 
 /// An engine-side problem: built once from plain arrays, shared read-only by every call.
@@ -129,10 +129,31 @@ fn saga_params(d: &Bound<'_, PyDict>) -> PyResult<SagaParams> {
     Ok(p)
 }
 
+fn lns_params(d: &Bound<'_, PyDict>) -> PyResult<LnsParams> {
+    let mut p = LnsParams::default();
+    set_from(d, "iterations", &mut p.iterations)?;
+    set_from(d, "chains", &mut p.chains)?;
+    set_from(d, "threads", &mut p.threads)?;
+    set_from(d, "sync_every", &mut p.sync_every)?;
+    set_from(d, "start_temperature", &mut p.start_temperature)?;
+    set_from(d, "end_temperature", &mut p.end_temperature)?;
+    set_from(d, "ruin_size", &mut p.ruin_size)?;
+    set_from(d, "ruin_candidates", &mut p.ruin_candidates)?;
+    p.validate().map_err(PyValueError::new_err)?;
+    Ok(p)
+}
+
 fn random_params(d: &Bound<'_, PyDict>) -> PyResult<RandomParams> {
     let mut p = RandomParams::default();
     set_from(d, "population", &mut p.population)?;
     Ok(p)
+}
+
+/// Lower bounds `(J_dist, J_time)` valid for every plan of `problem` (see the engine's `bounds`).
+#[pyfunction]
+fn lower_bounds(py: Python<'_>, problem: &PyProblem) -> (f64, f64) {
+    let b = py.detach(|| uvrp_engine::lower_bounds(&problem.inner));
+    (b.distance, b.time)
 }
 
 /// Default parameters of a solver, as a dict.
@@ -155,6 +176,17 @@ fn default_params<'py>(py: Python<'py>, solver: &str) -> PyResult<Bound<'py, PyD
             d.set_item("start_temperature", p.start_temperature)?;
             d.set_item("sa_elite", p.sa_elite)?;
         }
+        "lns" => {
+            let p = LnsParams::default();
+            d.set_item("iterations", p.iterations)?;
+            d.set_item("chains", p.chains)?;
+            d.set_item("threads", p.threads)?;
+            d.set_item("sync_every", p.sync_every)?;
+            d.set_item("start_temperature", p.start_temperature)?;
+            d.set_item("end_temperature", p.end_temperature)?;
+            d.set_item("ruin_size", p.ruin_size)?;
+            d.set_item("ruin_candidates", p.ruin_candidates)?;
+        }
         other => return Err(PyKeyError::new_err(format!("unknown solver '{other}'"))),
     }
     Ok(d)
@@ -163,6 +195,7 @@ fn default_params<'py>(py: Python<'py>, solver: &str) -> PyResult<Bound<'py, PyD
 enum Params {
     Random(RandomParams),
     Saga(SagaParams),
+    Lns(LnsParams),
 }
 
 /// Runs a solver without the GIL. `callback(iteration, planned, elapsed_s, best_cost)` is called
@@ -196,6 +229,7 @@ fn solve<'py>(
     let parsed = match solver {
         "random" => Params::Random(random_params(&given)?),
         "saga" => Params::Saga(saga_params(&given)?),
+        "lns" => Params::Lns(lns_params(&given)?),
         other => return Err(PyKeyError::new_err(format!("unknown solver '{other}'"))),
     };
     if let Some((k, _)) = given.iter().next() {
@@ -224,6 +258,7 @@ fn solve<'py>(
         match &parsed {
             Params::Random(rp) => uvrp_engine::solvers::random::solve(p, rp, mu, seed, limits, Some(&mut observe)),
             Params::Saga(sp) => uvrp_engine::solvers::saga::solve(p, sp, mu, seed, limits, Some(&mut observe)),
+            Params::Lns(lp) => uvrp_engine::solvers::lns::solve(p, lp, mu, seed, limits, Some(&mut observe)),
         }
     });
     if let Some(e) = raised {
@@ -249,5 +284,6 @@ fn _engine(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(time_evaluations, m)?)?;
     m.add_function(wrap_pyfunction!(default_params, m)?)?;
     m.add_function(wrap_pyfunction!(solve, m)?)?;
+    m.add_function(wrap_pyfunction!(lower_bounds, m)?)?;
     Ok(())
 }

@@ -1,5 +1,7 @@
 //! Solvers share limits, progress reporting and the output type defined here.
 
+pub mod lns;
+mod plan;
 pub mod random;
 pub mod saga;
 mod sampling;
@@ -29,7 +31,7 @@ pub struct Progress {
 /// the best solution found so far).
 pub type Observer<'a> = dyn FnMut(&Progress) -> bool + 'a;
 
-const REPORT_INTERVAL: Duration = Duration::from_millis(100);
+pub(crate) const REPORT_INTERVAL: Duration = Duration::from_millis(100);
 
 /// The best solution a solver found and how it got there.
 #[derive(Debug, Clone)]

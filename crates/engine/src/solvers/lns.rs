@@ -1,0 +1,627 @@
+//! `lns`, the default solver: the earliest-start construction, then simulated annealing over
+//! `(order, groups)` whose neighbourhood mixes small moves with large ruin-and-recreate steps.
+//!
+//! Moves, drawn with fixed weights (see [`MOVES`]):
+//! - relocate one mission in the order (half the time within a window of nearby positions),
+//!   swap two missions;
+//! - change one drone of a group, exchange two drones between two missions;
+//! - relocate a mission and give it the earliest-arriving group at its new place; regroup a
+//!   short window of positions with the earliest-arriving groups;
+//! - ruin and recreate: remove 2..=`ruin_size` missions (random ones, or a mission and its
+//!   nearest neighbours by pickup), and reinsert each, in random order, at the best of up to
+//!   `ruin_candidates` positions with its earliest-arriving group there.
+//!
+//! Every move is evaluated exactly but incrementally (see [`super::plan`]) and abandoned as
+//! soon as its `J` surely exceeds the Metropolis threshold, which is drawn before the move.
+//! The temperature falls geometrically from `start_temperature` to `end_temperature` (both in
+//! units of `J / m` of the construction) over the run's iteration budget, or its time limit when
+//! only that is given.
+//!
+//! `chains` independent chains run side by side on up to `threads` threads. Every
+//! `sync_every` iterations per chain they meet: the chain whose current plan is worst restarts
+//! from the best plan found so far. Which chain runs on which thread never changes a result, so
+//! with an iteration budget the result depends only on the seed and the parameters. (With only
+//! a time limit the number of iterations, hence the result, depends on the machine.)
+//!
+//! One iteration is one move evaluated; iterations are counted over all chains.
+
+use super::plan::{earliest_start_plan, Incremental, Plan, Regroup};
+use super::sampling::seeded;
+use super::{Limits, Observer, Progress, SolveOutput, REPORT_INTERVAL};
+use crate::evaluate::Cost;
+use crate::problem::{distance, Problem};
+use crate::solution::Solution;
+use rand::seq::{IndexedRandom, SliceRandom};
+use rand::Rng;
+use rand_pcg::Pcg64Mcg;
+use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
+use std::time::{Duration, Instant};
+
+#[derive(Debug, Clone, PartialEq)]
+pub struct LnsParams {
+    /// Iteration budget when neither a time nor an iteration limit is given; 0 means
+    /// `5000 * m` (at least 50,000).
+    pub iterations: u64,
+    pub chains: usize,
+    /// Threads the chains share; 0 means one per chain up to the machine's cores.
+    pub threads: usize,
+    pub sync_every: u64,
+    pub start_temperature: f64,
+    pub end_temperature: f64,
+    /// Largest number of missions one ruin-and-recreate move removes.
+    pub ruin_size: usize,
+    /// Positions tried when reinserting one mission.
+    pub ruin_candidates: usize,
+}
+
+impl Default for LnsParams {
+    fn default() -> Self {
+        LnsParams {
+            iterations: 0,
+            chains: 2,
+            threads: 0,
+            sync_every: 20_000,
+            start_temperature: 0.5,
+            end_temperature: 0.005,
+            ruin_size: 8,
+            ruin_candidates: 16,
+        }
+    }
+}
+
+impl LnsParams {
+    pub fn validate(&self) -> Result<(), String> {
+        if self.chains == 0 {
+            return Err("chains: must be at least 1".into());
+        }
+        if self.sync_every == 0 {
+            return Err("sync_every: must be at least 1".into());
+        }
+        for (name, v) in [("start_temperature", self.start_temperature), ("end_temperature", self.end_temperature)] {
+            if !(v.is_finite() && v > 0.0) {
+                return Err(format!("{name}: must be a positive number, got {v}"));
+            }
+        }
+        if self.ruin_size < 2 {
+            return Err("ruin_size: must be at least 2".into());
+        }
+        if self.ruin_candidates == 0 {
+            return Err("ruin_candidates: must be at least 1".into());
+        }
+        Ok(())
+    }
+
+    fn budget(&self, m: usize) -> u64 {
+        if self.iterations > 0 {
+            self.iterations
+        } else {
+            (5000 * m as u64).max(50_000)
+        }
+    }
+}
+
+#[derive(Debug, Clone, Copy)]
+enum Move {
+    Relocate,
+    Swap,
+    ChangeDrone,
+    ExchangeDrones,
+    RelocateRegroup,
+    RegroupWindow,
+    RuinRecreate,
+}
+
+/// Move weights: cheap order and group moves dominate; ruin-and-recreate is costly but escapes.
+const MOVES: [(Move, u32); 7] = [
+    (Move::Relocate, 30),
+    (Move::Swap, 12),
+    (Move::ChangeDrone, 20),
+    (Move::ExchangeDrones, 15),
+    (Move::RelocateRegroup, 12),
+    (Move::RegroupWindow, 6),
+    (Move::RuinRecreate, 5),
+];
+
+/// What the chains share while they run.
+struct Shared {
+    start: Instant,
+    time_limit: Option<Duration>,
+    planned: Option<u64>,
+    chains: u64,
+    stop: AtomicBool,
+    /// Iterations finished by all chains, updated in batches (for progress only).
+    done: AtomicU64,
+    best_bits: AtomicU64,
+}
+
+impl Shared {
+    fn offer_best(&self, j: f64) {
+        // Non-negative floats order like their bit patterns.
+        self.best_bits.fetch_min(j.max(0.0).to_bits(), Ordering::Relaxed);
+    }
+}
+
+struct Chain<'p> {
+    p: &'p Problem,
+    rng: Pcg64Mcg,
+    inc: Incremental,
+    current: Plan,
+    best: (Solution, Cost, f64),
+    history: Vec<(u64, f64, f64)>,
+    /// Position of each mission in `current.order`.
+    pos: Vec<usize>,
+    slot_mission: Vec<usize>,
+    neighbours: &'p [Vec<usize>],
+    scale: f64,
+    params: &'p LnsParams,
+    saved: Vec<u32>,
+    mu: f64,
+}
+
+const CHECK_EVERY: u64 = 16;
+
+impl<'p> Chain<'p> {
+    /// Runs `budget` iterations (fewer if told to stop); `base` is the run's iteration count
+    /// when this epoch began. Returns the iterations done.
+    fn run(&mut self, budget: u64, base: u64, shared: &Shared, mut observer: Option<&mut Observer<'_>>) -> u64 {
+        let (t0, t1) = (self.params.start_temperature * self.scale, self.params.end_temperature * self.scale);
+        let mut last_report = Instant::now();
+        let mut fraction = 0.0;
+        let mut unreported = 0;
+        let mut it = 0;
+        while it < budget {
+            if it % CHECK_EVERY == 0 {
+                if shared.stop.load(Ordering::Relaxed) {
+                    break;
+                }
+                let now = Instant::now();
+                let elapsed = now - shared.start;
+                let mut f = 0.0f64;
+                if let Some(p) = shared.planned {
+                    f = f.max((base + it * shared.chains) as f64 / p as f64);
+                }
+                if let Some(t) = shared.time_limit {
+                    if elapsed >= t {
+                        shared.stop.store(true, Ordering::Relaxed);
+                        break;
+                    }
+                    f = f.max(elapsed.as_secs_f64() / t.as_secs_f64().max(1e-9));
+                }
+                fraction = f.min(1.0);
+                shared.done.fetch_add(unreported, Ordering::Relaxed);
+                unreported = 0;
+                if let Some(obs) = observer.as_mut() {
+                    if now - last_report >= REPORT_INTERVAL {
+                        last_report = now;
+                        let progress = Progress {
+                            iteration: shared.done.load(Ordering::Relaxed),
+                            planned: shared.planned,
+                            elapsed: elapsed.as_secs_f64(),
+                            best_cost: f64::from_bits(shared.best_bits.load(Ordering::Relaxed)),
+                        };
+                        if !obs(&progress) {
+                            shared.stop.store(true, Ordering::Relaxed);
+                            break;
+                        }
+                    }
+                }
+            }
+            let temperature = t0 * (t1 / t0).powf(fraction);
+            self.iterate(temperature);
+            it += 1;
+            unreported += 1;
+            if self.current.j < self.best.2 {
+                self.best = (
+                    Solution { order: self.current.order.clone(), groups: self.current.groups.clone() },
+                    self.current.cost,
+                    self.current.j,
+                );
+                let at = base + it * shared.chains;
+                self.history.push((at, shared.start.elapsed().as_secs_f64(), self.current.j));
+                shared.offer_best(self.current.j);
+            }
+        }
+        shared.done.fetch_add(unreported, Ordering::Relaxed);
+        it
+    }
+
+    fn iterate(&mut self, temperature: f64) {
+        let u: f64 = 1.0 - self.rng.random::<f64>(); // in (0, 1]
+        let threshold = self.current.j - temperature * u.ln();
+        let total: u32 = MOVES.iter().map(|m| m.1).sum();
+        let mut r = self.rng.random_range(0..total);
+        let mut chosen = Move::Relocate;
+        for &(mv, w) in &MOVES {
+            if r < w {
+                chosen = mv;
+                break;
+            }
+            r -= w;
+        }
+        let m = self.current.order.len();
+        if m < 2 {
+            match chosen {
+                Move::ChangeDrone => {}
+                _ => chosen = Move::ChangeDrone,
+            }
+        }
+        match chosen {
+            Move::Relocate => self.relocate(threshold, false),
+            Move::Swap => self.swap(threshold),
+            Move::ChangeDrone => self.change_drone(threshold),
+            Move::ExchangeDrones => self.exchange_drones(threshold),
+            Move::RelocateRegroup => self.relocate(threshold, true),
+            Move::RegroupWindow => self.regroup_window(threshold),
+            Move::RuinRecreate => self.ruin_recreate(threshold),
+        }
+    }
+
+    /// Evaluates the plan as changed from position `from`; keeps it if it beats `threshold`.
+    fn try_commit(&mut self, from: usize, threshold: f64, regroup: Regroup) -> bool {
+        match self.inc.walk(self.p, &mut self.current, from, threshold, regroup) {
+            Some(cost) if cost.scalar(self.mu) < threshold => {
+                self.inc.commit(&mut self.current, cost);
+                debug_assert_eq!(
+                    cost,
+                    crate::evaluate::Evaluator::new(self.p).cost(self.p, &self.current.order, &self.current.groups),
+                    "incremental evaluation drifted"
+                );
+                true
+            }
+            _ => false,
+        }
+    }
+
+    fn two_positions(&mut self, local: bool) -> (usize, usize) {
+        let m = self.current.order.len();
+        let a = self.rng.random_range(0..m);
+        let b = if local {
+            let w = (m / 10).max(2);
+            let lo = a.saturating_sub(w);
+            let hi = (a + w).min(m - 1);
+            self.rng.random_range(lo..=hi)
+        } else {
+            self.rng.random_range(0..m)
+        };
+        if a == b {
+            (a, if b + 1 < m { b + 1 } else { b - 1 })
+        } else {
+            (a, b)
+        }
+    }
+
+    fn reposition(&mut self, lo: usize, hi: usize) {
+        for at in lo..=hi {
+            self.pos[self.current.order[at]] = at;
+        }
+    }
+
+    fn relocate(&mut self, threshold: f64, regroup: bool) {
+        let local = self.rng.random_bool(0.5);
+        let (a, b) = self.two_positions(local);
+        move_within(&mut self.current.order, a, b);
+        let i = self.current.order[b];
+        let (lo, hi) = self.group_range(i);
+        if regroup {
+            self.saved.clear();
+            self.saved.extend_from_slice(&self.current.groups[lo..hi]);
+        }
+        let rg = if regroup { Regroup::at(b) } else { Regroup::NONE };
+        if self.try_commit(a.min(b), threshold, rg) {
+            self.reposition(a.min(b), a.max(b));
+        } else {
+            move_within(&mut self.current.order, b, a);
+            if regroup {
+                self.current.groups[lo..hi].copy_from_slice(&self.saved);
+            }
+        }
+    }
+
+    fn swap(&mut self, threshold: f64) {
+        let local = self.rng.random_bool(0.5);
+        let (a, b) = self.two_positions(local);
+        self.current.order.swap(a, b);
+        if self.try_commit(a.min(b), threshold, Regroup::NONE) {
+            self.reposition(a.min(b), a.max(b));
+        } else {
+            self.current.order.swap(a, b);
+        }
+    }
+
+    fn group_range(&self, i: usize) -> (usize, usize) {
+        let o = self.p.offsets();
+        (o[i], o[i + 1])
+    }
+
+    fn change_drone(&mut self, threshold: f64) {
+        let n = self.p.num_drones();
+        let slot = self.rng.random_range(0..self.slot_mission.len());
+        let i = self.slot_mission[slot];
+        let (lo, hi) = self.group_range(i);
+        if hi - lo == n {
+            return; // every drone flies this mission: nothing to change
+        }
+        let k = loop {
+            let k = self.rng.random_range(0..n as u32);
+            if !self.current.groups[lo..hi].contains(&k) {
+                break k;
+            }
+        };
+        let old = std::mem::replace(&mut self.current.groups[slot], k);
+        if !self.try_commit(self.pos[i], threshold, Regroup::NONE) {
+            self.current.groups[slot] = old;
+        }
+    }
+
+    fn exchange_drones(&mut self, threshold: f64) {
+        let g = &self.current.groups;
+        for _ in 0..8 {
+            let s1 = self.rng.random_range(0..g.len());
+            let s2 = self.rng.random_range(0..g.len());
+            let (i, j) = (self.slot_mission[s1], self.slot_mission[s2]);
+            let (d1, d2) = (g[s1], g[s2]);
+            let (gi, gj) = (self.group_range(i), self.group_range(j));
+            if i == j || d1 == d2 || g[gj.0..gj.1].contains(&d1) || g[gi.0..gi.1].contains(&d2) {
+                continue;
+            }
+            self.current.groups.swap(s1, s2);
+            if !self.try_commit(self.pos[i].min(self.pos[j]), threshold, Regroup::NONE) {
+                self.current.groups.swap(s1, s2);
+            }
+            return;
+        }
+    }
+
+    fn regroup_window(&mut self, threshold: f64) {
+        let m = self.current.order.len();
+        let a = self.rng.random_range(0..m);
+        let b = (a + self.rng.random_range(1..=8)).min(m);
+        self.saved.clear();
+        self.saved.extend_from_slice(&self.current.groups);
+        if !self.try_commit(a, threshold, Regroup { from: a, to: b }) {
+            self.current.groups.copy_from_slice(&self.saved);
+        }
+    }
+
+    fn ruin_recreate(&mut self, threshold: f64) {
+        let p = self.p;
+        let m = self.current.order.len();
+        let q = self.rng.random_range(2..=self.params.ruin_size.min(m));
+        let removed: Vec<usize> = if self.rng.random_bool(0.5) {
+            self.current.order.choose_multiple(&mut self.rng, q).copied().collect()
+        } else {
+            let seed = self.rng.random_range(0..m);
+            std::iter::once(seed).chain(self.neighbours[seed].iter().copied()).take(q).collect()
+        };
+        let mut trial = self.current.clone();
+        let mut gone = vec![false; p.num_missions()];
+        for &i in &removed {
+            gone[i] = true;
+        }
+        trial.order.retain(|&i| !gone[i]);
+        self.inc.rebuild(p, &mut trial);
+        let mut todo = removed;
+        todo.shuffle(&mut self.rng);
+        let mut positions = Vec::new();
+        for &i in &todo {
+            let len = trial.order.len();
+            positions.clear();
+            if len < self.params.ruin_candidates {
+                positions.extend(0..=len);
+            } else {
+                positions.extend((0..self.params.ruin_candidates).map(|_| self.rng.random_range(0..=len)));
+                positions.sort_unstable();
+                positions.dedup();
+            }
+            let mut best = (f64::INFINITY, usize::MAX);
+            for &at in &positions {
+                trial.order.insert(at, i);
+                if let Some(c) = self.inc.walk(p, &mut trial, at, best.0, Regroup::at(at)) {
+                    let j = c.scalar(self.mu);
+                    if j < best.0 {
+                        best = (j, at);
+                    }
+                }
+                trial.order.remove(at);
+            }
+            let at = if best.1 == usize::MAX { positions[0] } else { best.1 };
+            trial.order.insert(at, i);
+            let cost = self.inc.walk(p, &mut trial, at, f64::INFINITY, Regroup::at(at)).expect("no threshold");
+            self.inc.commit(&mut trial, cost);
+        }
+        if trial.j < threshold {
+            self.current = trial;
+            self.reposition(0, m - 1);
+        }
+    }
+}
+
+/// Moves the entry at `from` to `to`, shifting those between.
+fn move_within(order: &mut [usize], from: usize, to: usize) {
+    if from < to {
+        order[from..=to].rotate_left(1);
+    } else {
+        order[to..=from].rotate_right(1);
+    }
+}
+
+/// Each mission's nearest other missions by pickup distance (for related removal).
+fn pickup_neighbours(p: &Problem, k: usize) -> Vec<Vec<usize>> {
+    let m = p.num_missions();
+    let x = p.pickups();
+    (0..m)
+        .map(|i| {
+            let mut others: Vec<usize> = (0..m).filter(|&j| j != i).collect();
+            others.sort_by(|&a, &b| distance(x[i], x[a]).total_cmp(&distance(x[i], x[b])).then(a.cmp(&b)));
+            others.truncate(k);
+            others
+        })
+        .collect()
+}
+
+pub fn solve(
+    problem: &Problem,
+    params: &LnsParams,
+    mu: f64,
+    seed: u64,
+    limits: Limits,
+    mut observer: Option<&mut Observer<'_>>,
+) -> SolveOutput {
+    let start = Instant::now();
+    let m = problem.num_missions();
+    let planned = limits.max_iterations.or(if limits.time_limit.is_none() { Some(params.budget(m)) } else { None });
+    let initial = earliest_start_plan(problem);
+    let mut inc = Incremental::new(problem, mu);
+    let plan = inc.plan(problem, initial.clone());
+    let first = (initial, plan.cost, plan.j);
+    let mut history = vec![(0, start.elapsed().as_secs_f64(), plan.j)];
+    if m == 0 {
+        return SolveOutput { solution: first.0, cost: first.1, iterations: 0, elapsed: start.elapsed().as_secs_f64(), history, stopped_early: false };
+    }
+    let neighbours = pickup_neighbours(problem, params.ruin_size);
+    let slot_mission: Vec<usize> = (0..m).flat_map(|i| std::iter::repeat_n(i, problem.required(i))).collect();
+    let scale = (plan.j / m as f64).max(1e-9);
+    let mut pos = vec![0; m];
+    for (at, &i) in plan.order.iter().enumerate() {
+        pos[i] = at;
+    }
+    let mut chains: Vec<Chain> = (0..params.chains)
+        .map(|c| Chain {
+            p: problem,
+            rng: seeded(seed ^ (c as u64).wrapping_mul(0x9E37_79B9_7F4A_7C15)),
+            inc: inc.clone(),
+            current: plan.clone(),
+            best: first.clone(),
+            history: Vec::new(),
+            pos: pos.clone(),
+            slot_mission: slot_mission.clone(),
+            neighbours: &neighbours,
+            scale,
+            params,
+            saved: Vec::new(),
+            mu,
+        })
+        .collect();
+    let shared = Shared {
+        start,
+        time_limit: limits.time_limit,
+        planned,
+        chains: params.chains as u64,
+        stop: AtomicBool::new(false),
+        done: AtomicU64::new(0),
+        best_bits: AtomicU64::new(plan.j.max(0.0).to_bits()),
+    };
+    let cores = std::thread::available_parallelism().map_or(1, |c| c.get());
+    let threads = if params.threads == 0 { params.chains.min(cores) } else { params.threads.min(params.chains) };
+    let mut done = 0u64;
+    let per_chain = params.sync_every;
+    loop {
+        if shared.stop.load(Ordering::Relaxed) || planned.is_some_and(|p| done >= p) {
+            break;
+        }
+        let chains_n = params.chains as u64;
+        let epoch = planned.map_or(per_chain * chains_n, |p| (p - done).min(per_chain * chains_n));
+        let share = |c: usize| epoch / chains_n + u64::from((c as u64) < epoch % chains_n);
+        let base = done;
+        let mut buckets: Vec<Vec<(usize, &mut Chain)>> = (0..threads).map(|_| Vec::new()).collect();
+        for (c, ch) in chains.iter_mut().enumerate() {
+            buckets[c % threads].push((c, ch));
+        }
+        let mut own = buckets.remove(0);
+        let shared_ref = &shared;
+        let ran: u64 = std::thread::scope(|s| {
+            let handles: Vec<_> = buckets
+                .into_iter()
+                .map(|bucket| {
+                    s.spawn(move || bucket.into_iter().map(|(c, ch)| ch.run(share(c), base, shared_ref, None)).sum::<u64>())
+                })
+                .collect();
+            let mut sum: u64 = own.iter_mut().map(|(c, ch)| ch.run(share(*c), base, shared_ref, observer.as_deref_mut())).sum();
+            for h in handles {
+                sum += h.join().expect("an lns chain panicked");
+            }
+            sum
+        });
+        done += ran;
+        sync(&mut chains, problem);
+    }
+    let winner = (0..chains.len()).min_by(|&a, &b| chains[a].best.2.total_cmp(&chains[b].best.2).then(a.cmp(&b))).unwrap();
+    let mut improvements: Vec<(u64, f64, f64)> = chains.iter().flat_map(|c| c.history.iter().copied()).collect();
+    improvements.sort_by(|a, b| a.0.cmp(&b.0).then(a.2.total_cmp(&b.2)));
+    for h in improvements {
+        if h.2 < history.last().unwrap().2 {
+            history.push(h);
+        }
+    }
+    let (solution, cost, _) = chains.swap_remove(winner).best;
+    let finished_budget = planned.is_some_and(|p| done >= p) || (planned.is_none() && limits.time_limit.is_some_and(|t| start.elapsed() >= t));
+    if let Some(obs) = observer.as_mut() {
+        let j = cost.scalar(mu);
+        obs(&Progress { iteration: done, planned, elapsed: start.elapsed().as_secs_f64(), best_cost: j });
+    }
+    SolveOutput { solution, cost, iterations: done, elapsed: start.elapsed().as_secs_f64(), history, stopped_early: !finished_budget }
+}
+
+/// The chain whose current plan is worst restarts from the best plan any chain has found.
+fn sync(chains: &mut [Chain], p: &Problem) {
+    if chains.len() < 2 {
+        return;
+    }
+    let best = (0..chains.len()).min_by(|&a, &b| chains[a].best.2.total_cmp(&chains[b].best.2).then(a.cmp(&b))).unwrap();
+    let worst = (0..chains.len()).max_by(|&a, &b| chains[a].current.j.total_cmp(&chains[b].current.j).then(b.cmp(&a))).unwrap();
+    if worst == best && chains[worst].current.j == chains[worst].best.2 {
+        return;
+    }
+    let s = chains[best].best.0.clone();
+    let w = &mut chains[worst];
+    w.current = w.inc.plan(p, s);
+    for (at, &i) in w.current.order.iter().enumerate() {
+        w.pos[i] = at;
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::evaluate::Evaluator;
+    use crate::solution::check;
+
+    fn instance(n: usize, m: usize, seed: u64) -> Problem {
+        let mut rng = seeded(seed);
+        let mut pt = || [rng.random_range(0.0..4.0), rng.random_range(0.0..4.0)];
+        let depots = (0..n).map(|_| pt()).collect();
+        let pickups = (0..m).map(|_| pt()).collect();
+        let deliveries = (0..m).map(|_| pt()).collect();
+        let mut rng = seeded(seed + 1);
+        let weights = (0..m).map(|_| rng.random_range(1..=3.min(n)) as f64).collect();
+        Problem::new(depots, pickups, deliveries, weights, 1.0, 0.5, 0.5, 0.25).unwrap()
+    }
+
+    #[test]
+    fn returns_a_valid_plan_whose_cost_is_exact_and_not_worse_than_the_construction() {
+        for (n, m, seed) in [(4, 30, 1), (3, 12, 2), (6, 50, 3), (2, 5, 4), (3, 1, 5)] {
+            let p = instance(n, m, seed);
+            let params = LnsParams { sync_every: 700, ..LnsParams::default() };
+            let out = solve(&p, &params, 0.2, seed, Limits { max_iterations: Some(20_000), ..Limits::default() }, None);
+            check(&p, &out.solution).unwrap();
+            let exact = Evaluator::new(&p).cost(&p, &out.solution.order, &out.solution.groups);
+            assert_eq!(exact, out.cost, "n={n} m={m}");
+            let start = earliest_start_plan(&p);
+            let first = Evaluator::new(&p).cost(&p, &start.order, &start.groups);
+            assert!(out.cost.scalar(0.2) <= first.scalar(0.2));
+            assert_eq!(out.iterations, 20_000);
+        }
+    }
+
+    #[test]
+    fn same_seed_same_plan_whatever_the_threads() {
+        let p = instance(5, 40, 9);
+        let limits = Limits { max_iterations: Some(30_000), ..Limits::default() };
+        let one = LnsParams { threads: 1, sync_every: 1000, ..LnsParams::default() };
+        let two = LnsParams { threads: 2, ..one.clone() };
+        let a = solve(&p, &one, 0.2, 7, limits, None);
+        let b = solve(&p, &two, 0.2, 7, limits, None);
+        assert_eq!(a.solution, b.solution);
+        assert_eq!(a.history.iter().map(|h| (h.0, h.2)).collect::<Vec<_>>(), b.history.iter().map(|h| (h.0, h.2)).collect::<Vec<_>>());
+    }
+}
