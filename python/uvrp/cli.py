@@ -57,7 +57,7 @@ def cmd_solve(a: argparse.Namespace) -> int:
         write_solution(a.output, result.solution, result.objective, solver=a.solver, seed=a.seed)
     if a.json:
         print(json.dumps({"solver": a.solver, **result.objective.to_dict(), "runtime_s": result.runtime_s,
-                          "iterations": result.iterations}))
+                          "iterations": result.iterations, "bound": result.bound.cost, "gap": result.gap}))
     elif not a.quiet or not a.output:
         print(result.summary())
     return 0

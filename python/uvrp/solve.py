@@ -10,6 +10,7 @@ from typing import Any
 
 from . import _engine
 from .errors import UvrpError
+from .bounds import LowerBound, lower_bound
 from .evaluation import DEFAULT_MU, Objective, check_mu, evaluate
 from .model import Problem, Solution
 
@@ -45,16 +46,24 @@ class Result:
     history: tuple[tuple[int, float, float], ...] = ()
     """`(iteration, elapsed s, J)` each time the best solution improved."""
     params: Mapping[str, Any] = field(default_factory=dict)
+    bound: LowerBound | None = None
+    """A lower bound on J for this instance and mu; the optimum lies in [bound, cost]."""
 
     @property
     def cost(self) -> float:
         return self.objective.cost
 
+    @property
+    def gap(self) -> float | None:
+        """`(J - bound) / J`: how far above the optimum this plan may be, at most."""
+        return None if self.bound is None else self.bound.gap(self.cost)
+
     def summary(self) -> str:
         o = self.objective
         stop = ", stopped early" if self.stopped_early else ""
+        bound = "" if self.bound is None else f", bound {self.bound.cost:.2f}, gap {100 * self.gap:.1f}%"
         return (
-            f"{self.solver}: J {o.cost:.2f} (mu {o.mu:g}), J_time {o.time:.2f} s, J_dist {o.distance:.2f} m"
+            f"{self.solver}: J {o.cost:.2f} (mu {o.mu:g}){bound}, J_time {o.time:.2f} s, J_dist {o.distance:.2f} m"
             f" | {self.iterations} iterations in {self.runtime_s:.2f} s{stop}, seed {self.seed}"
         )
 
@@ -112,4 +121,5 @@ def solve(
         stopped_early=raw["stopped_early"],
         history=tuple(tuple(h) for h in raw["history"]),
         params=MappingProxyType(full),
+        bound=lower_bound(problem, mu),
     )

@@ -77,7 +77,7 @@ impl Walk {
     }
 
     /// Flies mission `i` with `group` (its slots start at `lo`).
-    #[inline]
+    #[inline(always)]
     pub fn step<R: Recorder>(&mut self, p: &Problem, i: usize, lo: usize, group: &[u32], rec: &mut R) {
         let mut start = 0.0f64;
         for (slot, &k) in (lo..).zip(group) {

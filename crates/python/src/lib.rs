@@ -139,6 +139,8 @@ fn lns_params(d: &Bound<'_, PyDict>) -> PyResult<LnsParams> {
     set_from(d, "end_temperature", &mut p.end_temperature)?;
     set_from(d, "ruin_size", &mut p.ruin_size)?;
     set_from(d, "ruin_candidates", &mut p.ruin_candidates)?;
+    set_from(d, "ruin_rate", &mut p.ruin_rate)?;
+    set_from(d, "regroup_window", &mut p.regroup_window)?;
     p.validate().map_err(PyValueError::new_err)?;
     Ok(p)
 }
@@ -186,6 +188,8 @@ fn default_params<'py>(py: Python<'py>, solver: &str) -> PyResult<Bound<'py, PyD
             d.set_item("end_temperature", p.end_temperature)?;
             d.set_item("ruin_size", p.ruin_size)?;
             d.set_item("ruin_candidates", p.ruin_candidates)?;
+            d.set_item("ruin_rate", p.ruin_rate)?;
+            d.set_item("regroup_window", p.regroup_window)?;
         }
         other => return Err(PyKeyError::new_err(format!("unknown solver '{other}'"))),
     }

@@ -1,7 +1,7 @@
 //! `lns`, the default solver: the earliest-start construction, then simulated annealing over
 //! `(order, groups)` whose neighbourhood mixes small moves with large ruin-and-recreate steps.
 //!
-//! Moves, drawn with fixed weights (see [`MOVES`]):
+//! Moves, drawn with fixed weights (see [`MOVES`]; ruin-and-recreate with `ruin_rate`):
 //! - relocate one mission in the order (half the time within a window of nearby positions),
 //!   swap two missions;
 //! - change one drone of a group, exchange two drones between two missions;
@@ -52,6 +52,10 @@ pub struct LnsParams {
     pub ruin_size: usize,
     /// Positions tried when reinserting one mission.
     pub ruin_candidates: usize,
+    /// Share of iterations that are ruin-and-recreate moves.
+    pub ruin_rate: f64,
+    /// Longest run of positions one regroup move gives the earliest-arriving drones.
+    pub regroup_window: usize,
 }
 
 impl Default for LnsParams {
@@ -61,10 +65,12 @@ impl Default for LnsParams {
             chains: 2,
             threads: 0,
             sync_every: 20_000,
-            start_temperature: 0.5,
+            start_temperature: 0.2,
             end_temperature: 0.005,
             ruin_size: 8,
             ruin_candidates: 16,
+            ruin_rate: 0.01,
+            regroup_window: 8,
         }
     }
 }
@@ -84,6 +90,12 @@ impl LnsParams {
         }
         if self.ruin_size < 2 {
             return Err("ruin_size: must be at least 2".into());
+        }
+        if !(0.0..=1.0).contains(&self.ruin_rate) {
+            return Err(format!("ruin_rate: must be in [0, 1], got {}", self.ruin_rate));
+        }
+        if self.regroup_window == 0 {
+            return Err("regroup_window: must be at least 1".into());
         }
         if self.ruin_candidates == 0 {
             return Err("ruin_candidates: must be at least 1".into());
@@ -111,15 +123,15 @@ enum Move {
     RuinRecreate,
 }
 
-/// Move weights: cheap order and group moves dominate; ruin-and-recreate is costly but escapes.
-const MOVES: [(Move, u32); 7] = [
+/// Weights of the small moves; ruin-and-recreate (costly, but it escapes local optima) has
+/// its own rate.
+const MOVES: [(Move, u32); 6] = [
     (Move::Relocate, 30),
     (Move::Swap, 12),
     (Move::ChangeDrone, 20),
     (Move::ExchangeDrones, 15),
     (Move::RelocateRegroup, 12),
     (Move::RegroupWindow, 6),
-    (Move::RuinRecreate, 5),
 ];
 
 /// What the chains share while they run.
@@ -228,16 +240,7 @@ impl<'p> Chain<'p> {
     fn iterate(&mut self, temperature: f64) {
         let u: f64 = 1.0 - self.rng.random::<f64>(); // in (0, 1]
         let threshold = self.current.j - temperature * u.ln();
-        let total: u32 = MOVES.iter().map(|m| m.1).sum();
-        let mut r = self.rng.random_range(0..total);
-        let mut chosen = Move::Relocate;
-        for &(mv, w) in &MOVES {
-            if r < w {
-                chosen = mv;
-                break;
-            }
-            r -= w;
-        }
+        let mut chosen = if self.rng.random_bool(self.params.ruin_rate) { Move::RuinRecreate } else { self.small_move() };
         let m = self.current.order.len();
         if m < 2 {
             match chosen {
@@ -254,6 +257,18 @@ impl<'p> Chain<'p> {
             Move::RegroupWindow => self.regroup_window(threshold),
             Move::RuinRecreate => self.ruin_recreate(threshold),
         }
+    }
+
+    fn small_move(&mut self) -> Move {
+        let total: u32 = MOVES.iter().map(|m| m.1).sum();
+        let mut r = self.rng.random_range(0..total);
+        for &(mv, w) in &MOVES {
+            if r < w {
+                return mv;
+            }
+            r -= w;
+        }
+        unreachable!("r < total")
     }
 
     /// Evaluates the plan as changed from position `from`; keeps it if it beats `threshold`.
@@ -375,7 +390,7 @@ impl<'p> Chain<'p> {
     fn regroup_window(&mut self, threshold: f64) {
         let m = self.current.order.len();
         let a = self.rng.random_range(0..m);
-        let b = (a + self.rng.random_range(1..=8)).min(m);
+        let b = (a + self.rng.random_range(1..=self.params.regroup_window)).min(m);
         self.saved.clear();
         self.saved.extend_from_slice(&self.current.groups);
         if !self.try_commit(a, threshold, Regroup { from: a, to: b }) {

@@ -84,9 +84,13 @@ impl Incremental {
         let first = b * self.block;
         self.walk.restore(&plan.marks[b]);
         let offsets = p.offsets();
+        // Counting down to the next snapshot instead of `at % block`: a division per step
+        // would cost more than the step.
+        let mut next_mark = first + self.block;
         for at in first..len {
-            if at % self.block == 0 && at > first {
+            if at == next_mark {
                 self.pending[at / self.block].restore(&self.walk);
+                next_mark += self.block;
             }
             let i = plan.order[at];
             let (lo, hi) = (offsets[i], offsets[i + 1]);
@@ -94,12 +98,13 @@ impl Incremental {
                 earliest_group(&self.walk, p, i, &mut self.arrivals, &mut plan.groups[lo..hi]);
             }
             self.walk.step(p, i, lo, &plan.groups[lo..hi], &mut Nothing);
-            if self.walk.partial_cost(p, self.mu) >= limit {
+            // Checked every few steps: reading back what `step` just stored stalls the pipeline.
+            if at & 7 == 7 && self.walk.partial_cost(p, self.mu) >= limit {
                 return None;
             }
         }
         // A snapshot at the very end too: the next insertion may start exactly there.
-        if len % self.block == 0 && len > first {
+        if len == next_mark {
             self.pending[len / self.block].restore(&self.walk);
         }
         self.pending_from = b + 1;
