@@ -16,7 +16,7 @@ from .model import Problem, Solution
 
 #: Solvers implemented by the engine.
 ENGINE_SOLVERS = ("random", "saga", "lns")
-SOLVERS = ENGINE_SOLVERS
+SOLVERS = (*ENGINE_SOLVERS, "exact")
 DEFAULT_SOLVER = "lns"
 
 
@@ -48,6 +48,8 @@ class Result:
     params: Mapping[str, Any] = field(default_factory=dict)
     bound: LowerBound | None = None
     """A lower bound on J for this instance and mu; the optimum lies in [bound, cost]."""
+    optimal: bool = False
+    """The exact solver proved this plan optimal (up to its millimetre rounding)."""
 
     @property
     def cost(self) -> float:
@@ -60,7 +62,7 @@ class Result:
 
     def summary(self) -> str:
         o = self.objective
-        stop = ", stopped early" if self.stopped_early else ""
+        stop = ", proven optimal" if self.optimal else (", stopped early" if self.stopped_early else "")
         bound = "" if self.bound is None else f", bound {self.bound.cost:.2f}, gap {100 * self.gap:.1f}%"
         return (
             f"{self.solver}: J {o.cost:.2f} (mu {o.mu:g}){bound}, J_time {o.time:.2f} s, J_dist {o.distance:.2f} m"
@@ -72,6 +74,10 @@ def default_params(solver: str) -> dict[str, Any]:
     """The solver's parameters and their defaults (for `saga`, the paper's table)."""
     if solver not in SOLVERS:
         raise UvrpError(f"solver: unknown solver {solver!r} (known: {', '.join(SOLVERS)})")
+    if solver == "exact":
+        from .exact import DEFAULT_PARAMS
+
+        return dict(DEFAULT_PARAMS)
     return dict(_engine.default_params(solver))
 
 
@@ -100,6 +106,9 @@ def solve(
     if max_iterations is not None and (not isinstance(max_iterations, int) or max_iterations < 1):
         raise UvrpError(f"max_iterations: must be a positive integer, got {max_iterations}")
 
+    if solver == "exact":
+        return _solve_exact(problem, mu, seed, time_limit, max_iterations, full, progress)
+
     callback = None
     if progress is not None:
         def callback(iteration: int, planned: int | None, elapsed: float, best: float) -> bool:
@@ -122,4 +131,60 @@ def solve(
         history=tuple(tuple(h) for h in raw["history"]),
         params=MappingProxyType(full),
         bound=lower_bound(problem, mu),
+    )
+
+
+def _solve_exact(
+    problem: Problem,
+    mu: float,
+    seed: int,
+    time_limit: float | None,
+    max_iterations: int | None,
+    params: dict[str, Any],
+    progress: ProgressCallback | None,
+) -> Result:
+    """CP-SAT, warm-started from a short `lns` run; the result carries CP-SAT's proven bound."""
+    import time
+
+    from .exact import DEFAULT_PARAMS, solve_exact
+
+    unknown = sorted(set(params) - set(DEFAULT_PARAMS))
+    if unknown:
+        raise UvrpError(f"exact: unknown parameter {unknown[0]!r}")
+    if max_iterations is not None:
+        raise UvrpError("max_iterations: the exact solver takes a time limit only (--time-limit)")
+    clock = time.perf_counter()
+    budget = float(params["time_limit"] if time_limit is None else time_limit)
+    hint = None
+    hint_time = min(float(params["hint_time"]), budget / 2)
+    if hint_time > 0 and problem.num_missions > 0:
+        hint = solve(problem, "lns", mu=mu, seed=seed, time_limit=hint_time).solution
+
+    def on_solution(count: int, elapsed: float, best: float) -> bool:
+        if progress is None:
+            return True
+        return progress(Progress(count, None, time.perf_counter() - clock, best)) is not False
+
+    remaining = max(0.0, budget - (time.perf_counter() - clock))
+    out = solve_exact(problem, mu, seed, remaining, params, hint=hint, progress=on_solution)
+    solution = out.solution if out.solution is not None else hint
+    if solution is None:
+        raise UvrpError(f"exact: no plan found within {budget:g} s ({out.status})")
+    solution.check(problem)
+    objective = evaluate(problem, solution, mu).objective
+    if hint is not None:
+        hinted = evaluate(problem, hint, mu).objective
+        if hinted.cost < objective.cost:  # CP-SAT's rounding can prefer a plan that is not better
+            solution, objective = hint, hinted
+    return Result(
+        solver="exact",
+        solution=solution,
+        objective=objective,
+        seed=seed,
+        runtime_s=time.perf_counter() - clock,
+        iterations=out.solutions,
+        stopped_early=not out.optimal,
+        params=MappingProxyType(dict(params)),
+        bound=lower_bound(problem, mu).with_proven(out.bound),
+        optimal=out.optimal,
     )
