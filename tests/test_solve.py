@@ -1,7 +1,7 @@
 import pytest
 
 import reference
-from uvrp import UvrpError, default_params, evaluate, generate, solve
+from uvrp import DEFAULT_SOLVER, UvrpError, default_params, evaluate, generate, solve
 
 
 @pytest.mark.parametrize("solver", ["random", "saga", "lns"])
@@ -88,7 +88,7 @@ def test_params_are_settable_and_checked(paper_small):
 
 def test_trivial_problems(line_pair):
     empty = line_pair.replace(missions=())
-    for solver in ("random", "saga", "lns"):
+    for solver in ("random", "saga", "lns", "exact"):
         r = solve(empty, solver)
         assert r.cost == 0.0 and r.solution.order == ()
         one = solve(line_pair, solver)
@@ -98,3 +98,33 @@ def test_trivial_problems(line_pair):
 def test_summary_mentions_the_numbers(paper_small):
     r = solve(paper_small, "random")
     assert f"{r.cost:.2f}" in r.summary() and "random" in r.summary()
+
+
+def test_lns_is_the_default_and_reaches_the_brute_force_optimum(tiny):
+    assert DEFAULT_SOLVER == "lns"
+    best = reference.brute_force_optimum(tiny, 0.2)
+    r = solve(tiny, seed=0)
+    assert r.solver == "lns" and r.cost == pytest.approx(best)
+
+
+def test_lns_same_seed_same_plan_on_one_or_two_threads(paper_small):
+    runs = [solve(paper_small, "lns", seed=5, max_iterations=40_000, params={"threads": t}) for t in (1, 2, 2)]
+    assert runs[0].solution == runs[1].solution == runs[2].solution
+    assert all(r.iterations == 40_000 for r in runs)
+    other = solve(paper_small, "lns", seed=6, max_iterations=40_000)
+    assert other.history != runs[0].history
+
+
+def test_lns_beats_saga_and_stops_when_told(paper_small):
+    saga = solve(paper_small, "saga", seed=0)
+    lns = solve(paper_small, "lns", seed=0)
+    assert lns.cost < saga.cost
+    seen = []
+
+    def stop(p):
+        seen.append(p)
+        return False
+
+    r = solve(generate(drones=20, missions=300, seed=0), "lns", progress=stop)
+    assert seen and r.stopped_early
+    r.solution.check(generate(drones=20, missions=300, seed=0))

@@ -9,7 +9,7 @@ cyclic wait (a deadlock) would need a cycle of such precedences, which positive 
 out. The makespan is at least every drone's return and, a cut that tightens the bound a lot, at
 least every drone's own flying and service time.
 
-All distances and durations are floored to integer millimetres and milliseconds and the
+All distances and durations are floored to integer hundredths of millimetres and milliseconds and the
 objective weights floored to integers, so the model never overestimates a plan: CP-SAT's bound,
 scaled back, is a valid lower bound on the true `J`. The plan it returns is evaluated exactly.
 """
@@ -27,7 +27,7 @@ from .bounds import lower_bound
 from .evaluation import evaluate
 from .model import Problem, Solution
 
-SCALE = 1000  # millimetres and milliseconds
+SCALE = 100_000  # hundredths of millimetres and of milliseconds
 WEIGHT_SCALE = 1000  # objective weights mu and 1 - mu in thousandths
 
 DEFAULT_PARAMS = {"workers": 2, "hint_time": 0.2, "time_limit": 60.0}

@@ -10,7 +10,7 @@
 //!   legs out)` is used instead.
 //! - `J_time` is the largest of
 //!   - one mission alone: its group's earliest possible start (the `c_i`-th nearest depot),
-//!     the service and carry, and the flight home to the nearest depot;
+//!     the service and carry, and the flight home (the `c_i`-th nearest depot again);
 //!   - the fleet's work: all flying (at least the `J_dist` bound) and service, over `n`;
 //!   - missions that cannot overlap: two missions whose groups together need more than `n`
 //!     drones share a drone, so the missions with `c_i > n / 2` run one after another, each
@@ -49,15 +49,15 @@ pub fn lower_bounds(p: &Problem) -> Bounds {
     let x = p.pickups();
     let y = p.deliveries();
     let depots = p.depots();
-    // Earliest start of each mission: its group comes straight from the c_i nearest depots.
-    let earliest: Vec<f64> = (0..m)
-        .map(|i| {
-            let mut d: Vec<f64> = depots.iter().map(|&k| distance(k, x[i])).collect();
-            d.sort_by(f64::total_cmp);
-            d[p.required(i) - 1] / v
-        })
-        .collect();
-    let home: Vec<f64> = (0..m).map(|i| depots.iter().map(|&k| distance(y[i], k)).fold(f64::INFINITY, f64::min) / v).collect();
+    // A group of c_i distinct drones starts no earlier than the c_i-th nearest depot's flight
+    // to the pickup, and is home no earlier than the c_i-th nearest depot's flight back.
+    let kth_nearest = |from: [f64; 2], c: usize| {
+        let mut d: Vec<f64> = depots.iter().map(|&k| distance(k, from)).collect();
+        d.sort_by(f64::total_cmp);
+        d[c - 1] / v
+    };
+    let earliest: Vec<f64> = (0..m).map(|i| kth_nearest(x[i], p.required(i))).collect();
+    let home: Vec<f64> = (0..m).map(|i| kth_nearest(y[i], p.required(i))).collect();
     let busy = |i: usize| service + p.carry_time(i);
     let single = (0..m).map(|i| earliest[i] + busy(i) + home[i]).fold(0.0, f64::max);
     let work = (distance_lb / v + service * p.group_slots() as f64) / n as f64;

@@ -153,6 +153,12 @@ impl Shared {
     }
 }
 
+/// The observer and when it last heard from us; only the calling thread reports.
+struct Reporter<'o, 'a> {
+    observer: &'o mut Observer<'a>,
+    last: Instant,
+}
+
 struct Chain<'p> {
     p: &'p Problem,
     rng: Pcg64Mcg,
@@ -175,9 +181,8 @@ const CHECK_EVERY: u64 = 16;
 impl<'p> Chain<'p> {
     /// Runs `budget` iterations (fewer if told to stop); `base` is the run's iteration count
     /// when this epoch began. Returns the iterations done.
-    fn run(&mut self, budget: u64, base: u64, shared: &Shared, mut observer: Option<&mut Observer<'_>>) -> u64 {
+    fn run(&mut self, budget: u64, base: u64, shared: &Shared, mut reporter: Option<&mut Reporter<'_, '_>>) -> u64 {
         let (t0, t1) = (self.params.start_temperature * self.scale, self.params.end_temperature * self.scale);
-        let mut last_report = Instant::now();
         let mut fraction = 0.0;
         let mut unreported = 0;
         let mut it = 0;
@@ -202,16 +207,16 @@ impl<'p> Chain<'p> {
                 fraction = f.min(1.0);
                 shared.done.fetch_add(unreported, Ordering::Relaxed);
                 unreported = 0;
-                if let Some(obs) = observer.as_mut() {
-                    if now - last_report >= REPORT_INTERVAL {
-                        last_report = now;
+                if let Some(Reporter { observer, last }) = reporter.as_deref_mut() {
+                    if now - *last >= REPORT_INTERVAL {
+                        *last = now;
                         let progress = Progress {
                             iteration: shared.done.load(Ordering::Relaxed),
                             planned: shared.planned,
                             elapsed: elapsed.as_secs_f64(),
                             best_cost: f64::from_bits(shared.best_bits.load(Ordering::Relaxed)),
                         };
-                        if !obs(&progress) {
+                        if !observer(&progress) {
                             shared.stop.store(true, Ordering::Relaxed);
                             break;
                         }
@@ -530,6 +535,7 @@ pub fn solve(
     let threads = if params.threads == 0 { params.chains.min(cores) } else { params.threads.min(params.chains) };
     let mut done = 0u64;
     let per_chain = params.sync_every;
+    let mut reporter = observer.as_deref_mut().map(|observer| Reporter { observer, last: start });
     loop {
         if shared.stop.load(Ordering::Relaxed) || planned.is_some_and(|p| done >= p) {
             break;
@@ -551,7 +557,7 @@ pub fn solve(
                     s.spawn(move || bucket.into_iter().map(|(c, ch)| ch.run(share(c), base, shared_ref, None)).sum::<u64>())
                 })
                 .collect();
-            let mut sum: u64 = own.iter_mut().map(|(c, ch)| ch.run(share(*c), base, shared_ref, observer.as_deref_mut())).sum();
+            let mut sum: u64 = own.iter_mut().map(|(c, ch)| ch.run(share(*c), base, shared_ref, reporter.as_mut())).sum();
             for h in handles {
                 sum += h.join().expect("an lns chain panicked");
             }
@@ -570,9 +576,9 @@ pub fn solve(
     }
     let (solution, cost, _) = chains.swap_remove(winner).best;
     let finished_budget = planned.is_some_and(|p| done >= p) || (planned.is_none() && limits.time_limit.is_some_and(|t| start.elapsed() >= t));
-    if let Some(obs) = observer.as_mut() {
+    if let Some(Reporter { observer, .. }) = reporter.as_mut() {
         let j = cost.scalar(mu);
-        obs(&Progress { iteration: done, planned, elapsed: start.elapsed().as_secs_f64(), best_cost: j });
+        observer(&Progress { iteration: done, planned, elapsed: start.elapsed().as_secs_f64(), best_cost: j });
     }
     SolveOutput { solution, cost, iterations: done, elapsed: start.elapsed().as_secs_f64(), history, stopped_early: !finished_budget }
 }
