@@ -15,11 +15,11 @@ from .generate import generate
 from .io import write_problem, write_solution, write_text
 from .model import Problem
 from .progress import SolverBar, bar
-from .solve import Result, solve
+from .solve import DEFAULT_SOLVER, Result, solve
 
 DEFAULT_DRONES = 5
 DEFAULT_MISSIONS = 25
-DEMO_SOLVERS = ("random", "saga")
+DEMO_SOLVERS = ("random", "saga", DEFAULT_SOLVER)
 
 
 @dataclass(frozen=True)
@@ -33,13 +33,19 @@ class DemoResult:
 def comparison_table(results: dict[str, Result]) -> str:
     baseline = results.get("random")
     lines = [
-        "| solver | J | J_time (s) | J_dist (m) | J vs random | runtime (s) |",
-        "|---|---|---|---|---|---|",
+        "| solver | J | J_time (s) | J_dist (m) | J vs random | gap to bound | runtime (s) |",
+        "|---|---|---|---|---|---|---|",
     ]
     for name, r in results.items():
         rel = f"{100 * (r.cost / baseline.cost - 1):+.1f}%" if baseline else ""
         lines.append(f"| {name} | {r.cost:.2f} | {r.objective.time:.2f} | {r.objective.distance:.2f} "
-                     f"| {rel} | {r.runtime_s:.3f} |")
+                     f"| {rel} | {100 * r.gap:.1f}% | {r.runtime_s:.3f} |")
+    bound = next(iter(results.values())).bound if results else None
+    if bound is not None:
+        lines.append("")
+        lines.append(f"Lower bound on J for this instance: {bound.cost:.2f} (J_dist >= {bound.distance:.2f} m, "
+                     f"J_time >= {bound.time:.2f} s); no plan can beat it, so the gap is at most how far "
+                     "a plan is from optimal.")
     return "\n".join(lines) + "\n"
 
 
@@ -69,6 +75,10 @@ def run(
     files.append(write_text(out / "comparison.md", table))
     say("")
     say(table)
+    best = results[DEFAULT_SOLVER]
+    say(f"{DEFAULT_SOLVER} (the default solver): J {best.cost:.2f}, at most {100 * best.gap:.1f}% above the optimum "
+        f"(lower bound {best.bound.cost:.2f}).")
+    say("")
     say("Files:")
     for f in files:
         say(f"  {f}")

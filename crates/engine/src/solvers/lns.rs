@@ -40,7 +40,7 @@ use std::time::{Duration, Instant};
 #[derive(Debug, Clone, PartialEq)]
 pub struct LnsParams {
     /// Iteration budget when neither a time nor an iteration limit is given; 0 means
-    /// `5000 * m` (at least 50,000).
+    /// `5000 * m` (at least 500,000).
     pub iterations: u64,
     pub chains: usize,
     /// Threads the chains share; 0 means one per chain up to the machine's cores.
@@ -107,7 +107,7 @@ impl LnsParams {
         if self.iterations > 0 {
             self.iterations
         } else {
-            (5000 * m as u64).max(50_000)
+            (5000 * m as u64).max(500_000)
         }
     }
 }
