@@ -31,3 +31,30 @@ def test_paper_table_is_complete():
     for size in table2.SIZES:
         for alg in ("RA", "SAGA"):
             assert set(table2.PAPER[size][alg]) == {"time", "distance", "cost"}
+
+
+def test_front_keeps_only_non_dominated_points():
+    from uvrp.experiments.pareto import front
+
+    pts = [(3, 1), (1, 3), (2, 2), (2, 3), (3, 3), (1, 4), (4, 0.5)]
+    assert front(pts) == [(1, 3), (2, 2), (3, 1), (4, 0.5)]
+
+
+def test_pareto_sweep_writes_csv_and_figure(tmp_path):
+    from uvrp.experiments import pareto
+    from uvrp.experiments.runners import SerialRunner
+
+    result = pareto.run(2, mus=(0.2, 0.8), solvers=("saga", "lns"), drones=3, missions=8, runner=SerialRunner())
+    assert len(result.rows) == 2 * 2 * 2
+    for solver in ("saga", "lns"):
+        f = result.front(solver)
+        pts = result.points(solver)
+        assert all(not (q[0] <= p[0] and q[1] <= p[1] and q != p) for p in f for q in pts)
+    # A larger weight on distance should not give a longer best distance.
+    by_mu = {mu: min(r["distance"] for r in result.rows if r["solver"] == "lns" and r["mu"] == mu) for mu in (0.2, 0.8)}
+    assert by_mu[0.8] <= by_mu[0.2] + 1e-9
+    paths = result.write(tmp_path)
+    png = tmp_path / "pareto.png"
+    assert png in paths and png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    rows = (tmp_path / "pareto.csv").read_text().splitlines()
+    assert len(rows) == 1 + 8 and rows[0].startswith("solver,mu,run,seed")

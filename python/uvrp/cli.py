@@ -91,6 +91,26 @@ def cmd_table2(a: argparse.Namespace) -> int:
     return 0
 
 
+def cmd_pareto(a: argparse.Namespace) -> int:
+    from .experiments import pareto
+    from .experiments.runners import ProcessRunner
+
+    solvers = tuple(a.solvers)
+    unknown = [s for s in solvers if s not in SOLVERS or s == "exact"]
+    if unknown:
+        raise UvrpError(f"--solvers: unknown or unsuitable solver {unknown[0]!r}")
+    todo = a.runs * len(a.mus) * len(solvers)
+    with bar("pareto runs", todo, a.quiet, unit="run") as b:
+        result = pareto.run(a.runs, mus=a.mus, solvers=solvers, drones=a.drones, missions=a.missions,
+                            instance_seed=a.instance_seed, seed=a.seed, runner=ProcessRunner(a.workers),
+                            on_done=lambda: b.update(1))
+    paths = result.write(a.output)
+    print(result.markdown())
+    if not a.quiet:
+        print("wrote " + ", ".join(str(p) for p in paths), file=sys.stderr)
+    return 0
+
+
 def _size(text: str) -> tuple[int, int]:
     try:
         n, m = (int(x) for x in text.split(","))
@@ -155,6 +175,19 @@ def build_parser() -> argparse.ArgumentParser:
     t.add_argument("-o", "--output", type=Path, default=Path("results/table2"))
     common(t)
     t.set_defaults(func=cmd_table2)
+
+    pa = xs.add_parser("pareto", help="the paper's Pareto-frontier sweep over mu")
+    pa.add_argument("--runs", "-r", type=int, default=20, help="runs per mu and solver (the paper: 800)")
+    pa.add_argument("--mus", type=float, nargs="+", default=[0.15, 0.30, 0.45, 0.60, 0.75, 0.90])
+    pa.add_argument("--solvers", nargs="+", default=["saga", DEFAULT_SOLVER])
+    pa.add_argument("--drones", "-n", type=int, default=4)
+    pa.add_argument("--missions", "-m", type=int, default=100)
+    pa.add_argument("--instance-seed", type=int, default=0)
+    pa.add_argument("--seed", type=int, default=0)
+    pa.add_argument("--workers", type=int, default=None, help="worker processes (default: all cores)")
+    pa.add_argument("-o", "--output", type=Path, default=Path("results/pareto"))
+    common(pa)
+    pa.set_defaults(func=cmd_pareto)
 
     d = sub.add_parser("demo", help="generate, solve and compare on the embedded default")
     d.add_argument("-o", "--output", type=Path, default=Path("uvrp-demo"))

@@ -36,15 +36,15 @@ def load_json(path: str | os.PathLike[str]) -> Any:
         raise UvrpError(f"{path}: not valid JSON (line {e.lineno}, column {e.colno}: {e.msg})") from None
 
 
-def write_text(path: str | os.PathLike[str], text: str) -> Path:
-    """Writes `text` to a temporary file beside `path`, then renames it into place, so the
+def write_bytes(path: str | os.PathLike[str], data: bytes) -> Path:
+    """Writes `data` to a temporary file beside `path`, then renames it into place, so the
     file is either the old one or the whole new one."""
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
     try:
-        with os.fdopen(fd, "w", encoding="utf-8") as f:
-            f.write(text)
+        with os.fdopen(fd, "wb") as f:
+            f.write(data)
             f.flush()
             os.fsync(f.fileno())
         os.replace(tmp, path)
@@ -52,6 +52,11 @@ def write_text(path: str | os.PathLike[str], text: str) -> Path:
         os.unlink(tmp)
         raise
     return path
+
+
+def write_text(path: str | os.PathLike[str], text: str) -> Path:
+    """Writes `text` (UTF-8) atomically, like `write_bytes`."""
+    return write_bytes(path, text.encode("utf-8"))
 
 
 def write_json(path: str | os.PathLike[str], data: Any) -> Path:
