@@ -44,3 +44,24 @@ PINNED = "d1fd458b86081f4209535277b0cdcac022661da160f02bf201019a076dc0ca95"
 def test_bad_arguments(kwargs, field):
     with pytest.raises(UvrpError, match=field):
         generate(**kwargs)
+
+
+def test_min_depot_separation_moves_only_the_depots():
+    import itertools
+    import math
+
+    plain = generate("paper", drones=8, missions=10, seed=3)
+    spread = generate("paper", drones=8, missions=10, seed=3, min_depot_separation=0.8)
+    assert spread.missions == plain.missions
+    depots = [d.depot for d in spread.drones]
+    assert min(math.dist(a, b) for a, b in itertools.combinations(depots, 2)) >= 0.8
+    assert spread == generate("paper", drones=8, missions=10, seed=3, min_depot_separation=0.8)
+
+
+def test_impossible_depot_separation_is_refused():
+    import pytest
+
+    from uvrp import UvrpError
+
+    with pytest.raises(UvrpError, match="min_depot_separation"):
+        generate("paper", drones=30, missions=1, seed=0, min_depot_separation=3.0)

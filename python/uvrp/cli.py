@@ -37,7 +37,7 @@ def _not_an_input(output: Path | None, *inputs: Path) -> None:
 
 
 def cmd_generate(a: argparse.Namespace) -> int:
-    problem = generate(a.preset, a.drones, a.missions, a.seed)
+    problem = generate(a.preset, a.drones, a.missions, a.seed, a.min_depot_separation)
     if a.output:
         write_problem(a.output, problem)
         if not a.quiet:
@@ -139,6 +139,8 @@ def build_parser() -> argparse.ArgumentParser:
     g.add_argument("--drones", "-n", type=int, default=4)
     g.add_argument("--missions", "-m", type=int, default=60)
     g.add_argument("--seed", type=int, default=0)
+    g.add_argument("--min-depot-separation", type=float, default=0.0, metavar="M",
+                   help="keep depots at least M metres apart (for simulation and flight)")
     g.add_argument("-o", "--output", type=Path, help="problem file to write (default: print JSON)")
     common(g)
     g.set_defaults(func=cmd_generate)

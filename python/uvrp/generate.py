@@ -19,8 +19,13 @@ PAPER_MAX_WEIGHT = 3
 COORDINATE_DECIMALS = 6
 
 
-def generate(preset: str = "paper", drones: int = 4, missions: int = 60, seed: int = 0) -> Problem:
-    """A random instance; the same arguments give the same instance on every machine."""
+def generate(preset: str = "paper", drones: int = 4, missions: int = 60, seed: int = 0,
+             min_depot_separation: float = 0.0) -> Problem:
+    """A random instance; the same arguments give the same instance on every machine.
+
+    `min_depot_separation` (m) moves depots that are closer than that to an earlier one, so a
+    swarm can take off safely; the rest of the instance stays as without it.
+    """
     if preset not in PRESETS:
         raise UvrpError(f"preset: unknown preset {preset!r} (known: {', '.join(PRESETS)})")
     if drones < 1:
@@ -29,6 +34,8 @@ def generate(preset: str = "paper", drones: int = 4, missions: int = 60, seed: i
         raise UvrpError(f"missions: must be non-negative, got {missions}")
     if seed < 0:
         raise UvrpError(f"seed: must be non-negative, got {seed}")
+    if not (min_depot_separation >= 0.0):
+        raise UvrpError(f"min_depot_separation: must be a non-negative distance, got {min_depot_separation}")
     rng = np.random.Generator(np.random.PCG64(seed))
     side = PAPER_WORKSPACE_M
     depots = rng.uniform(0.0, side, size=(drones, 2))
@@ -41,6 +48,10 @@ def generate(preset: str = "paper", drones: int = 4, missions: int = 60, seed: i
     # gives the same file on every machine.
     depots, pickups, deliveries = (np.round(a, COORDINATE_DECIMALS) for a in (depots, pickups, deliveries))
     weights = rng.integers(1, min(PAPER_MAX_WEIGHT, drones) + 1, size=missions)
+    extra = {"preset": preset, "seed": seed}
+    if min_depot_separation > 0.0:
+        depots = _spread(depots, min_depot_separation, side, seed)
+        extra["min_depot_separation"] = min_depot_separation
     return Problem(
         drones=tuple(Drone(tuple(p)) for p in depots.tolist()),
         missions=tuple(
@@ -49,5 +60,21 @@ def generate(preset: str = "paper", drones: int = 4, missions: int = 60, seed: i
         ),
         capacity=1.0,
         speed=PAPER_SPEED_M_S,
-        extra={"generator": {"preset": preset, "seed": seed}},
+        extra={"generator": extra},
     )
+
+
+def _spread(depots: np.ndarray, separation: float, side: float, seed: int) -> np.ndarray:
+    """Redraws (from a second stream of the seed) each depot too close to an earlier one."""
+    rng = np.random.Generator(np.random.PCG64([seed, 1]))
+    placed: list[np.ndarray] = []
+    for p in depots:
+        for _ in range(100_000):
+            if all(np.hypot(*(p - q)) >= separation for q in placed):
+                break
+            p = np.round(rng.uniform(0.0, side, size=2), COORDINATE_DECIMALS)
+        else:
+            raise UvrpError(f"min_depot_separation: cannot place {len(depots)} depots {separation:g} m apart "
+                            f"in a {side:g} m square")
+        placed.append(p)
+    return np.array(placed)

@@ -1,0 +1,137 @@
+"""One group's planner: OMPL's Informed RRT* in SE(2) at the flight altitude, run on the group's
+own thread. The straight line is tried first (most legs are free), then OMPL with a fixed
+planning-time budget, then OMPL's path simplifier."""
+
+from __future__ import annotations
+
+import atexit
+import math
+import os
+import sys
+import time
+from concurrent.futures import Future, ThreadPoolExecutor
+from dataclasses import dataclass
+
+from .geometry import Shadow, clear_of, segment_clear_of
+
+Point = tuple[float, float]
+
+
+def _silence_exit_noise() -> None:
+    # nanobind reports OMPL's "leaked" Python wrappers at interpreter exit; they are harmless
+    # noise, so stderr goes to /dev/null once everything else has been said.
+    sys.stderr.flush()
+    devnull = os.open(os.devnull, os.O_WRONLY)
+    os.dup2(devnull, 2)
+
+
+_ompl = None
+
+
+def _load_ompl():
+    global _ompl
+    if _ompl is None:
+        from ompl import base as ob
+        from ompl import geometric as og
+        from ompl import util as ou
+
+        ou.setLogLevel(ou.LogLevel.LOG_NONE)
+        atexit.register(_silence_exit_noise)
+        _ompl = (ob, og, ou)
+    return _ompl
+
+
+def seed_ompl(seed: int) -> None:
+    """OMPL's random generator is process-wide and can be seeded once, before its first use."""
+    _, _, ou = _load_ompl()
+    try:
+        ou.RNG.setSeed(int(seed) % (2**31 - 1) + 1)
+    except Exception:  # already seeded in this process
+        pass
+
+
+@dataclass(frozen=True)
+class PlanResult:
+    path: list[Point] | None
+    """Waypoints from start to goal, or None if no path was found in time."""
+    planning_time_s: float
+    used_ompl: bool
+
+
+class GroupPlanner:
+    """Plans for one group; `submit` runs `plan` on the group's thread."""
+
+    def __init__(self, key: str, bounds: tuple[float, float, float, float], time_budget_s: float = 0.05,
+                 resolution_m: float = 0.02) -> None:
+        self.key = key
+        self.bounds = bounds
+        self.time_budget_s = time_budget_s
+        self.resolution_m = resolution_m
+        self._thread = ThreadPoolExecutor(max_workers=1, thread_name_prefix=f"planner-{key}")
+
+    def submit(self, start: Point, goal: Point, shadows: list[Shadow], radius: float) -> Future:
+        return self._thread.submit(self.plan, start, goal, shadows, radius)
+
+    def close(self) -> None:
+        self._thread.shutdown(wait=True)
+
+    def plan(self, start: Point, goal: Point, shadows: list[Shadow], radius: float) -> PlanResult:
+        clock = time.perf_counter()
+        # A shadow that covers the start shrinks to the group's present circle (keep out of
+        # where it is, not where it is heading); a circle that still covers the start shrinks
+        # to just below it, so the plan may move away but never closer.
+        kept = []
+        for sh in shadows:
+            if sh.distance(start) < radius:
+                sh = Shadow(sh.key, sh.a, sh.a, sh.radius)
+                gap = sh.distance(start)
+                if gap < radius:
+                    sh = Shadow(sh.key, sh.a, sh.a, sh.radius - (radius - gap) - 1e-3)
+            kept.append(sh)
+        shadows = kept
+        # The goal is blocked only by a group that is there now; one passing by will be gone.
+        if not clear_of(goal, [Shadow(s.key, s.a, s.a, s.radius) for s in shadows], radius):
+            return PlanResult(None, time.perf_counter() - clock, False)
+        shadows = [sh if sh.distance(goal) >= radius else Shadow(sh.key, sh.a, sh.a, sh.radius) for sh in shadows]
+        if segment_clear_of(start, goal, shadows, radius, self.resolution_m):
+            return PlanResult([start, goal], time.perf_counter() - clock, False)
+        path = self._ompl(start, goal, shadows, radius)
+        return PlanResult(path, time.perf_counter() - clock, True)
+
+    def _ompl(self, start: Point, goal: Point, shadows: list[Shadow], radius: float) -> list[Point] | None:
+        ob, og, _ = _load_ompl()
+        x0, y0, x1, y1 = self.bounds
+        space = ob.SE2StateSpace()
+        b = ob.RealVectorBounds(2)
+        b.setLow(0, x0)
+        b.setLow(1, y0)
+        b.setHigh(0, x1)
+        b.setHigh(1, y1)
+        space.setBounds(b)
+        ss = og.SimpleSetup(space)
+
+        def valid(state) -> bool:
+            return clear_of((state.getX(), state.getY()), shadows, radius)
+
+        ss.setStateValidityChecker(valid)
+        si = ss.getSpaceInformation()
+        si.setStateValidityCheckingResolution(self.resolution_m / max(space.getMaximumExtent(), 1e-9))
+        s, g = space.allocState(), space.allocState()
+        for st, (x, y) in ((s, start), (g, goal)):
+            st.setX(x)
+            st.setY(y)
+            st.setYaw(0.0)
+        ss.setStartAndGoalStates(s, g)
+        ss.setPlanner(og.InformedRRTstar(si))
+        solved = ss.solve(self.time_budget_s)
+        if not solved or not ss.haveExactSolutionPath():
+            return None
+        ss.simplifySolution(self.time_budget_s / 2)
+        path = ss.getSolutionPath()
+        points = [(path.getState(j).getX(), path.getState(j).getY()) for j in range(path.getStateCount())]
+        points[0], points[-1] = start, goal
+        return points
+
+
+def path_length(points: list[Point]) -> float:
+    return sum(math.dist(a, b) for a, b in zip(points, points[1:]))

@@ -1,0 +1,436 @@
+"""The simulation backend: the scheduler's flights flown in PyBullet with decentralised planning.
+
+Agents are what flies as one: a drone alone ('d3') or a group carrying a payload ('m7', members
+in formation around the payload). Each agent has its own planner (own thread) and publishes its
+position, velocity and radius on the bus every step. Every `check_every_s` each flying agent
+looks `horizon_s` ahead along its path against what the bus says of the others:
+
+- a conflict with an agent that stands still (waiting, hovering): re-plan around it;
+- a conflict with a moving agent of higher priority: hover this tick (yield) and look again;
+  after `yield_limit_s` of yielding, re-plan around everyone's shadows instead;
+- a conflict with a moving agent of lower priority: carry on, the other yields.
+
+Priority: groups carrying a payload first, then drones flying to a pickup by the plan's order,
+then drones flying home, ties by name: a strict order, so two agents never yield to each other.
+An agent that strays from its path, or whose goal is blocked, re-plans too. A watchdog stops the
+run if nothing has moved or finished for `watchdog_s` (a deadlock).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+from ..model import Problem, Solution
+from ..planning import GroupPlanner, GroupState, MessageBus, shadow
+from ..schedule import Flight
+from . import crazyflie
+from .world import World
+
+Point = tuple[float, float]
+
+
+class Deadlock(RuntimeError):
+    pass
+
+
+@dataclass(frozen=True)
+class SimConfig:
+    dt: float = 0.05
+    latency_s: float = 0.00394
+    """Bus latency; the paper measured up to 3.94 ms."""
+    horizon_s: float = 1.5
+    margin_m: float = 0.1
+    """Clearance kept beyond touching: drones keep at least radius + radius + margin apart."""
+    check_every_s: float = 0.1
+    stray_m: float = 0.1
+    yield_limit_s: float = 4.0
+    plan_budget_s: float = 0.05
+    watchdog_s: float = 30.0
+    log_rate_hz: float = 10.0
+    altitude_m: float = crazyflie.ALTITUDE_M
+    safety_m: float = crazyflie.SAFETY_DISTANCE_M
+    formation_m: float = crazyflie.FORMATION_RADIUS_M
+    max_time_s: float | None = None
+    gui: bool = False
+
+
+@dataclass
+class Agent:
+    key: str
+    drones: tuple[int, ...]
+    offsets: list[Point]
+    radius: float
+    centre: Point
+    phase: str = "hover"
+    """'takeoff', 'fly', 'hover', 'land' or 'landed'."""
+    flight: Flight | None = None
+    goal: Point | None = None
+    path: list[Point] = field(default_factory=list)
+    velocity: Point = (0.0, 0.0)
+    needs_plan: bool = False
+    blocked: bool = False
+    paused: bool = False
+    """Yielding for this tick."""
+    yielding_since: float | None = None
+    segment_start: Point | None = None
+    """Where the current path segment began (to tell when the agent strays from it)."""
+    born: float = 0.0
+    """When the agent appeared; it plans only once the bus can have told it about the others."""
+
+
+def formation(c: int, radius: float) -> list[Point]:
+    if c == 1:
+        return [(0.0, 0.0)]
+    return [(radius * math.cos(2 * math.pi * j / c), radius * math.sin(2 * math.pi * j / c)) for j in range(c)]
+
+
+class SimBackend:
+    def __init__(self, problem: Problem, solution: Solution, config: SimConfig = SimConfig()) -> None:
+        self.p, self.s, self.cfg = problem, solution, config
+        n = problem.num_drones
+        self.world = World([d.depot for d in problem.drones], [ms.pickup for ms in problem.missions], config.dt,
+                           config.gui)
+        self.bus = MessageBus(config.latency_s)
+        xs = [d.depot[0] for d in problem.drones] + [c for ms in problem.missions for c in (ms.pickup[0], ms.delivery[0])]
+        ys = [d.depot[1] for d in problem.drones] + [c for ms in problem.missions for c in (ms.pickup[1], ms.delivery[1])]
+        pad = 0.6
+        self.bounds = (min(xs) - pad, min(ys) - pad, max(xs) + pad, max(ys) + pad)
+        self.clock = 0.0
+        self.agents: dict[str, Agent] = {}
+        self.member_of: list[str | None] = [None] * n
+        self.z = [crazyflie.RADIUS_M] * n
+        self.planners: dict[str, GroupPlanner] = {}
+        self.holds: list[tuple[float, int, Flight]] = []
+        self.position_in_order = {i: j for j, i in enumerate(solution.order)}
+        # measurements
+        self.flown = [0.0] * n
+        self.last_xyz = [self.world.position(k) for k in range(n)]
+        self.collisions = 0
+        self.colliding: set[tuple[int, int]] = set()
+        self.min_separation = math.inf
+        self.replans = 0
+        self.plans = 0
+        self.ompl_plans = 0
+        self.planning_time = 0.0
+        self.delivered = 0
+        self.frames: list[dict] = []
+        self.events: list[dict] = []
+        self.paths: list[dict] = []
+        self._next_log = 0.0
+        self._next_check = 0.0
+        self._last_progress = 0.0
+        self._step = 0
+
+    # -- the Backend interface -----------------------------------------------------------------
+
+    def now(self) -> float:
+        return self.clock
+
+    def fly(self, f: Flight) -> None:
+        if f.kind == "carry":
+            self._form_group(f)
+        else:
+            (k,) = f.drones
+            a = self._single(k)
+            a.flight, a.goal = f, self._slot(f) if f.kind == "empty" else f.target
+            if a.phase in ("hover", "landed"):
+                a.phase = "takeoff" if self.z[k] < self.cfg.altitude_m - 1e-9 else "fly"
+            a.needs_plan = a.phase == "fly"
+
+    def hold(self, f: Flight) -> None:
+        self.holds.append((self.clock + f.duration, f.id, f))
+
+    def land(self, drone: int) -> None:
+        a = self._single(drone)
+        a.phase, a.flight, a.path = "land", None, []
+
+    def advance(self) -> list[int]:
+        while True:
+            done = self._tick()
+            if done:
+                return done
+
+    def close(self) -> None:
+        for pl in self.planners.values():
+            pl.close()
+        self.world.close()
+
+    # -- agents --------------------------------------------------------------------------------
+
+    def _xy(self, k: int) -> Point:
+        x, y, _ = self.last_xyz[k]
+        return (x, y)
+
+    def _single(self, k: int) -> Agent:
+        key = self.member_of[k]
+        if key is not None and key.startswith("m"):
+            self._split(key)
+            key = self.member_of[k]
+        if key is None:
+            key = f"d{k}"
+            self.agents[key] = Agent(key, (k,), [(0.0, 0.0)], crazyflie.RADIUS_M, self._xy(k),
+                                     phase="landed" if self.z[k] <= crazyflie.RADIUS_M + 1e-9 else "hover")
+            self.member_of[k] = key
+        return self.agents[key]
+
+    def _slot(self, f: Flight) -> Point:
+        group = self.s.drones[f.mission]
+        j = group.index(f.drones[0])
+        ox, oy = formation(len(group), self.cfg.formation_m)[j]
+        x, y = self.p.missions[f.mission].pickup
+        return (x + ox, y + oy)
+
+    def _form_group(self, f: Flight) -> None:
+        i = f.mission
+        for k in f.drones:
+            self.agents.pop(f"d{k}", None)
+            self.bus.leave(f"d{k}")
+        key = f"m{i}"
+        offs = formation(len(f.drones), self.cfg.formation_m)
+        centre = self.p.missions[i].pickup
+        a = Agent(key, f.drones, offs, self.cfg.formation_m * (len(f.drones) > 1) + crazyflie.RADIUS_M, centre,
+                  phase="fly", flight=f, goal=f.target, needs_plan=True, born=self.clock)
+        self.agents[key] = a
+        for k in f.drones:
+            self.member_of[k] = key
+        self.events.append({"t": round(self.clock, 3), "kind": "lift", "mission": i, "drones": list(f.drones)})
+
+    def _split(self, key: str) -> None:
+        a = self.agents.pop(key)
+        self.bus.leave(key)
+        i = int(key[1:])
+        x, y = a.centre
+        self.world.place_payload(i, (x, y, 0.02))
+        for k in a.drones:
+            self.member_of[k] = f"d{k}"
+            self.agents[f"d{k}"] = Agent(f"d{k}", (k,), [(0.0, 0.0)], crazyflie.RADIUS_M, self._xy(k), born=self.clock)
+
+    def _priority(self, a: Agent) -> tuple:
+        if a.key.startswith("m"):
+            return (0, self.position_in_order[a.flight.mission], a.key)
+        if a.flight is not None and a.flight.kind == "empty":
+            return (1, self.position_in_order[a.flight.mission], a.key)
+        return (2, 0, a.key)
+
+    # -- one step ------------------------------------------------------------------------------
+
+    def _tick(self) -> list[int]:
+        cfg = self.cfg
+        for a in self.agents.values():
+            if a.phase not in ("landed",):
+                self.bus.publish(GroupState(a.key, a.centre, a.velocity, a.radius, self.clock))
+        if self.clock + 1e-9 >= self._next_check:
+            self._next_check += cfg.check_every_s
+            self._check_conflicts()
+        self._plan_pending()
+        self._move()
+        self.world.step()
+        self._step += 1
+        self.clock = self._step * cfg.dt
+        moved = self._measure()
+        finished = self._arrivals()
+        due = sorted((h for h in self.holds if h[0] <= self.clock + 1e-9), key=lambda h: h[1])
+        for h in due:
+            self.holds.remove(h)
+            if h[2].kind == "drop":
+                self.delivered += 1
+                self.events.append({"t": round(self.clock, 3), "kind": "drop", "mission": h[2].mission})
+                self._split(f"m{h[2].mission}")
+            finished.append(h[1])
+        if self.clock + 1e-9 >= self._next_log:
+            self._next_log += 1.0 / cfg.log_rate_hz
+            self._log_frame()
+        if finished or moved:
+            self._last_progress = self.clock
+        if self.clock - self._last_progress > cfg.watchdog_s:
+            raise Deadlock(f"nothing moved or finished for {cfg.watchdog_s:g} s at t = {self.clock:.1f} s")
+        if cfg.max_time_s is not None and self.clock > cfg.max_time_s:
+            raise Deadlock(f"the run passed its time cap of {cfg.max_time_s:g} s")
+        return finished
+
+    def _check_conflicts(self) -> None:
+        cfg = self.cfg
+        for a in sorted(self.agents.values(), key=lambda a: a.key):
+            if a.phase != "fly":
+                continue
+            a.paused = False
+            if a.blocked:
+                a.needs_plan = True
+                continue
+            if a.path and self._off_path(a) > cfg.stray_m:
+                a.needs_plan = True
+                continue
+            others = self.bus.read(self.clock, exclude=a.key)
+            conflict = self._first_conflict(a, others)
+            if conflict is None:
+                a.yielding_since = None
+                if not a.path and a.goal is not None:
+                    a.needs_plan = True
+                continue
+            other = self.agents.get(conflict.key)
+            if conflict.speed < 0.01 or other is None:
+                a.needs_plan = True
+            elif self._priority(other) < self._priority(a):
+                if a.yielding_since is None:
+                    a.yielding_since = self.clock
+                    self.events.append({"t": round(self.clock, 3), "kind": "yield", "agent": a.key,
+                                        "to": other.key})
+                if self.clock - a.yielding_since > cfg.yield_limit_s:
+                    a.needs_plan = True
+                    a.yielding_since = None
+                else:
+                    a.paused = True
+
+    def _first_conflict(self, a: Agent, others: list[GroupState]) -> GroupState | None:
+        cfg = self.cfg
+        steps = int(cfg.horizon_s / 0.1)
+        ahead = [self._along(a, 0.1 * j * self.p.speed) for j in range(steps + 1)]
+        for j, q in enumerate(ahead):
+            tau = 0.1 * j
+            for o in others:
+                ox, oy = o.position[0] + o.velocity[0] * tau, o.position[1] + o.velocity[1] * tau
+                if math.hypot(q[0] - ox, q[1] - oy) < a.radius + o.radius + cfg.margin_m:
+                    return o
+        return None
+
+    def _along(self, a: Agent, distance: float) -> Point:
+        pos = a.centre
+        for wp in a.path:
+            d = math.dist(pos, wp)
+            if d >= distance:
+                t = distance / d if d > 0 else 0.0
+                return (pos[0] + (wp[0] - pos[0]) * t, pos[1] + (wp[1] - pos[1]) * t)
+            distance -= d
+            pos = wp
+        return pos
+
+    def _consume(self, a: Agent, distance: float) -> Point:
+        """Where the agent gets by flying `distance` along its path; drops the waypoints it passes."""
+        pos = a.centre
+        while a.path:
+            wp = a.path[0]
+            d = math.dist(pos, wp)
+            if d > distance:
+                t = distance / d
+                return (pos[0] + (wp[0] - pos[0]) * t, pos[1] + (wp[1] - pos[1]) * t)
+            distance -= d
+            pos = a.segment_start = a.path.pop(0)
+        return pos
+
+    def _off_path(self, a: Agent) -> float:
+        """Distance from the agent to the segment it is flying (a push in a collision shows here)."""
+        if a.segment_start is None or not a.path:
+            return 0.0
+        (ax, ay), (bx, by), (qx, qy) = a.segment_start, a.path[0], a.centre
+        dx, dy = bx - ax, by - ay
+        l2 = dx * dx + dy * dy
+        t = 0.0 if l2 == 0 else max(0.0, min(1.0, ((qx - ax) * dx + (qy - ay) * dy) / l2))
+        return math.hypot(qx - ax - t * dx, qy - ay - t * dy)
+
+    def _planner(self, key: str) -> GroupPlanner:
+        if key not in self.planners:
+            self.planners[key] = GroupPlanner(key, self.bounds, self.cfg.plan_budget_s)
+        return self.planners[key]
+
+    def _plan_pending(self) -> None:
+        heard = self.cfg.dt + self.cfg.latency_s
+        todo = sorted((a for a in self.agents.values()
+                       if a.needs_plan and a.phase == "fly" and self.clock - a.born >= heard - 1e-9), key=lambda a: a.key)
+        if not todo:
+            return
+        futures = []
+        for a in todo:
+            shadows = [shadow(o, self.cfg.horizon_s) for o in self.bus.read(self.clock, exclude=a.key)]
+            clearance = a.radius + self.cfg.margin_m
+            futures.append((a, self._planner(a.key).submit(a.centre, a.goal, shadows, clearance)))
+        for a, fut in futures:  # gathered in a fixed order: the run does not depend on thread timing
+            r = fut.result()
+            self.plans += 1
+            self.ompl_plans += r.used_ompl
+            self.planning_time += r.planning_time_s
+            if a.path or a.blocked:
+                self.replans += 1
+                self.events.append({"t": round(self.clock, 3), "kind": "replan", "agent": a.key})
+            a.needs_plan = False
+            if r.path is None:
+                a.blocked, a.path = True, []
+            else:
+                a.blocked, a.path, a.segment_start = False, list(r.path[1:]), a.centre
+                self.paths.append({"t": round(self.clock, 3), "agent": a.key,
+                                   "points": [[round(x, 3), round(y, 3)] for x, y in r.path]})
+
+    def _move(self) -> None:
+        cfg, v = self.cfg, self.p.speed
+        for a in self.agents.values():
+            vx = vy = vz = 0.0
+            if a.phase == "takeoff":
+                k = a.drones[0]
+                vz = min(v, (cfg.altitude_m - self.z[k]) / cfg.dt)
+                if self.z[k] + vz * cfg.dt >= cfg.altitude_m - 1e-9:
+                    a.phase, a.needs_plan = "fly", True
+            elif a.phase == "land":
+                k = a.drones[0]
+                vz = -min(v, (self.z[k] - crazyflie.RADIUS_M) / cfg.dt)
+                if self.z[k] + vz * cfg.dt <= crazyflie.RADIUS_M + 1e-9:
+                    a.phase = "landed"
+                    self.bus.leave(a.key)
+            elif a.phase == "fly" and a.path and not a.blocked and not a.paused:
+                target = self._consume(a, v * cfg.dt)
+                vx, vy = (target[0] - a.centre[0]) / cfg.dt, (target[1] - a.centre[1]) / cfg.dt
+            a.velocity = (vx, vy)
+            for k in a.drones:
+                self.world.command(k, (vx, vy, vz))
+
+    def _measure(self) -> bool:
+        """Reads the world; returns whether any drone moved."""
+        n = len(self.last_xyz)
+        xyz = [self.world.position(k) for k in range(n)]
+        moved = False
+        for k in range(n):
+            step = math.dist(xyz[k], self.last_xyz[k])
+            self.flown[k] += step
+            moved = moved or step > 1e-6
+            self.z[k] = xyz[k][2]
+        self.last_xyz = xyz
+        for a in self.agents.values():
+            xs = [xyz[k] for k in a.drones]
+            cx = sum(p[0] - o[0] for p, o in zip(xs, a.offsets)) / len(xs)
+            cy = sum(p[1] - o[1] for p, o in zip(xs, a.offsets)) / len(xs)
+            a.centre = (cx, cy)
+            if a.key.startswith("m"):
+                self.world.place_payload(int(a.key[1:]), (cx, cy, xs[0][2] - 0.08))
+        airborne = [k for k in range(n) if self.z[k] > crazyflie.RADIUS_M + 0.02]
+        for ai, k in enumerate(airborne):
+            for l in airborne[ai + 1:]:
+                if self.member_of[k] is not None and self.member_of[k] == self.member_of[l]:
+                    continue
+                d = math.dist(xyz[k], xyz[l])
+                self.min_separation = min(self.min_separation, d)
+                pair = (k, l)
+                if d < self.cfg.safety_m:
+                    if pair not in self.colliding:
+                        self.colliding.add(pair)
+                        self.collisions += 1
+                        self.events.append({"t": round(self.clock, 3), "kind": "collision", "drones": [k, l],
+                                            "distance_m": round(d, 4)})
+                else:
+                    self.colliding.discard(pair)
+        return moved
+
+    def _arrivals(self) -> list[int]:
+        done = []
+        for a in sorted(self.agents.values(), key=lambda a: a.key):
+            if a.phase == "fly" and a.flight is not None and not a.path and not a.needs_plan and not a.blocked \
+                    and a.goal is not None and math.dist(a.centre, a.goal) < 1e-5:
+                done.append(a.flight.id)
+                a.phase, a.flight, a.goal = "hover", None, None
+        return done
+
+    def _log_frame(self) -> None:
+        self.frames.append({
+            "t": round(self.clock, 3),
+            "positions": [[round(c, 4) for c in p] for p in self.last_xyz],
+            "groups": [int(key[1:]) if key and key.startswith("m") else None for key in self.member_of],
+        })
+
