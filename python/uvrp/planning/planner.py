@@ -1,6 +1,6 @@
 """One group's planner: OMPL's Informed RRT* in SE(2) at the flight altitude, run on the group's
-own thread. The straight line is tried first (most legs are free), then OMPL with a fixed
-planning-time budget, then OMPL's path simplifier."""
+own thread. The straight line is tried first (most legs are free), then a detour around the one
+or two groups in the way, then OMPL with a fixed planning-time budget and its path simplifier."""
 
 from __future__ import annotations
 
@@ -95,8 +95,35 @@ class GroupPlanner:
         shadows = [sh if sh.distance(goal) >= radius else Shadow(sh.key, sh.a, sh.a, sh.radius) for sh in shadows]
         if segment_clear_of(start, goal, shadows, radius, self.resolution_m):
             return PlanResult([start, goal], time.perf_counter() - clock, False)
+        path = self._detour(start, goal, shadows, radius)
+        if path is not None:
+            return PlanResult(path, time.perf_counter() - clock, False)
         path = self._ompl(start, goal, shadows, radius)
         return PlanResult(path, time.perf_counter() - clock, True)
+
+    def _detour(self, start: Point, goal: Point, shadows: list[Shadow], radius: float) -> list[Point] | None:
+        """The shortest start -> via -> goal path with one via point just outside an obstacle
+        that blocks the straight line: most conflicts are one group in the way, and this finds
+        the way around it in a fraction of OMPL's time."""
+        blocking = [sh for sh in shadows if not segment_clear_of(start, goal, [sh], radius, self.resolution_m)]
+        if len(blocking) > 2:
+            return None
+        vias = []
+        for sh in blocking:
+            r = sh.radius + radius + 2 * self.resolution_m
+            for end in {sh.a, sh.b}:
+                for j in range(12):
+                    angle = 2 * math.pi * j / 12
+                    vias.append((end[0] + r * math.cos(angle), end[1] + r * math.sin(angle)))
+        vias.sort(key=lambda q: math.dist(start, q) + math.dist(q, goal))
+        for q in vias[:24]:
+            x0, y0, x1, y1 = self.bounds
+            if not (x0 <= q[0] <= x1 and y0 <= q[1] <= y1):
+                continue
+            if segment_clear_of(start, q, shadows, radius, self.resolution_m) and \
+                    segment_clear_of(q, goal, shadows, radius, self.resolution_m):
+                return [start, q, goal]
+        return None
 
     def _ompl(self, start: Point, goal: Point, shadows: list[Shadow], radius: float) -> list[Point] | None:
         ob, og, _ = _load_ompl()
@@ -122,7 +149,9 @@ class GroupPlanner:
             st.setY(y)
             st.setYaw(0.0)
         ss.setStartAndGoalStates(s, g)
-        ss.setPlanner(og.InformedRRTstar(si))
+        planner = og.InformedRRTstar(si)
+        planner.setRange(0.5)  # short extensions: fewer Python validity checks per motion
+        ss.setPlanner(planner)
         solved = ss.solve(self.time_budget_s)
         if not solved or not ss.haveExactSolutionPath():
             return None

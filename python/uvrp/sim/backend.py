@@ -22,7 +22,7 @@ import math
 from dataclasses import dataclass, field
 
 from ..model import Problem, Solution
-from ..planning import GroupPlanner, GroupState, MessageBus, shadow
+from ..planning import GroupPlanner, GroupState, MessageBus, Shadow, shadow
 from ..schedule import Flight
 from . import crazyflie
 from .world import World
@@ -194,6 +194,7 @@ class SimBackend:
         self.agents[key] = a
         for k in f.drones:
             self.member_of[k] = key
+        self._announce(a)
         self.events.append({"t": round(self.clock, 3), "kind": "lift", "mission": i, "drones": list(f.drones)})
 
     def _split(self, key: str) -> None:
@@ -205,6 +206,21 @@ class SimBackend:
         for k in a.drones:
             self.member_of[k] = f"d{k}"
             self.agents[f"d{k}"] = Agent(f"d{k}", (k,), [(0.0, 0.0)], crazyflie.RADIUS_M, self._xy(k), born=self.clock)
+            self._announce(self.agents[f"d{k}"])
+
+    def _announce(self, a: Agent) -> None:
+        """A new agent tells the bus where it is straight away (it reaches the others after
+        the bus latency, and the agent plans only after that)."""
+        self.bus.publish(GroupState(a.key, a.centre, a.velocity, a.radius, self.clock))
+
+    def _separation(self, a: Agent, o: GroupState) -> float:
+        """Centre distance `a` keeps from `o`: touching plus the margin; drones about to lift
+        the same payload only keep the safety distance plus a little, or they could never meet
+        in formation."""
+        if a.flight is not None and a.flight.kind == "empty" and o.key.startswith("d"):
+            if int(o.key[1:]) in self.s.drones[a.flight.mission]:
+                return self.cfg.safety_m + 0.02
+        return a.radius + o.radius + self.cfg.margin_m
 
     def _priority(self, a: Agent) -> tuple:
         if a.key.startswith("m"):
@@ -290,7 +306,7 @@ class SimBackend:
             tau = 0.1 * j
             for o in others:
                 ox, oy = o.position[0] + o.velocity[0] * tau, o.position[1] + o.velocity[1] * tau
-                if math.hypot(q[0] - ox, q[1] - oy) < a.radius + o.radius + cfg.margin_m:
+                if math.hypot(q[0] - ox, q[1] - oy) < self._separation(a, o):
                     return o
         return None
 
@@ -334,15 +350,19 @@ class SimBackend:
         return self.planners[key]
 
     def _plan_pending(self) -> None:
-        heard = self.cfg.dt + self.cfg.latency_s
+        heard = self.cfg.latency_s
         todo = sorted((a for a in self.agents.values()
                        if a.needs_plan and a.phase == "fly" and self.clock - a.born >= heard - 1e-9), key=lambda a: a.key)
         if not todo:
             return
         futures = []
         for a in todo:
-            shadows = [shadow(o, self.cfg.horizon_s) for o in self.bus.read(self.clock, exclude=a.key)]
             clearance = a.radius + self.cfg.margin_m
+            shadows = []
+            for o in self.bus.read(self.clock, exclude=a.key):
+                sh = shadow(o, self.cfg.horizon_s)
+                # keep `separation` between centres: shadow radius + clearance
+                shadows.append(Shadow(sh.key, sh.a, sh.b, self._separation(a, o) - clearance))
             futures.append((a, self._planner(a.key).submit(a.centre, a.goal, shadows, clearance)))
         for a, fut in futures:  # gathered in a fixed order: the run does not depend on thread timing
             r = fut.result()
