@@ -69,30 +69,38 @@ class GroupPlanner:
         self.resolution_m = resolution_m
         self._thread = ThreadPoolExecutor(max_workers=1, thread_name_prefix=f"planner-{key}")
 
-    def submit(self, start: Point, goal: Point, shadows: list[Shadow], radius: float) -> Future:
-        return self._thread.submit(self.plan, start, goal, shadows, radius)
+    def submit(self, start: Point, goal: Point, shadows: list[Shadow], radius: float,
+               settled: frozenset[str] | None = None) -> Future:
+        return self._thread.submit(self.plan, start, goal, shadows, radius, settled)
 
     def close(self) -> None:
         self._thread.shutdown(wait=True)
 
-    def plan(self, start: Point, goal: Point, shadows: list[Shadow], radius: float) -> PlanResult:
+    def plan(self, start: Point, goal: Point, shadows: list[Shadow], radius: float,
+             settled: frozenset[str] | None = None) -> PlanResult:
+        """A path from `start` to `goal` keeping `radius` clear of every shadow. Only groups in
+        `settled` (standing at their own goal; default: all) can block the goal: the others are
+        passing and will have moved on."""
         clock = time.perf_counter()
-        # A shadow that covers the start shrinks to the group's present circle (keep out of
-        # where it is, not where it is heading); a circle that still covers the start shrinks
-        # to just below it, so the plan may move away but never closer.
         kept = []
         for sh in shadows:
+            # A shadow that covers the start shrinks to the group's present circle (keep out of
+            # where it is, not where it is heading); a circle that still covers the start shrinks
+            # to just below it, so the plan may move away but never closer.
             if sh.distance(start) < radius:
                 sh = Shadow(sh.key, sh.a, sh.a, sh.radius)
                 gap = sh.distance(start)
                 if gap < radius:
                     sh = Shadow(sh.key, sh.a, sh.a, sh.radius - (radius - gap) - 1e-3)
+            # Near the goal only where a group is now counts, and only if it stays there.
+            if sh.distance(goal) < radius:
+                sh = Shadow(sh.key, sh.a, sh.a, sh.radius)
+                if sh.distance(goal) < radius:
+                    if settled is None or sh.key in settled:
+                        return PlanResult(None, time.perf_counter() - clock, False)
+                    continue
             kept.append(sh)
         shadows = kept
-        # The goal is blocked only by a group that is there now; one passing by will be gone.
-        if not clear_of(goal, [Shadow(s.key, s.a, s.a, s.radius) for s in shadows], radius):
-            return PlanResult(None, time.perf_counter() - clock, False)
-        shadows = [sh if sh.distance(goal) >= radius else Shadow(sh.key, sh.a, sh.a, sh.radius) for sh in shadows]
         if segment_clear_of(start, goal, shadows, radius, self.resolution_m):
             return PlanResult([start, goal], time.perf_counter() - clock, False)
         path = self._detour(start, goal, shadows, radius)

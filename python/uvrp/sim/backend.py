@@ -2,18 +2,22 @@
 
 Agents are what flies as one: a drone alone ('d3') or a group carrying a payload ('m7', members
 in formation around the payload). Each agent has its own planner (own thread) and publishes its
-position, velocity and radius on the bus every step. Every `check_every_s` each flying agent
-looks `horizon_s` ahead along its path against what the bus says of the others:
+position, velocity and radius on the bus every step; it knows the others only from the bus.
 
-- a conflict with an agent that stands still (waiting, hovering): re-plan around it;
-- a conflict with a moving agent of higher priority: hover this tick (yield) and look again;
-  after `yield_limit_s` of yielding, re-plan around everyone's shadows instead;
-- a conflict with a moving agent of lower priority: carry on, the other yields.
+Two layers keep the swarm safe and moving:
 
-Priority: groups carrying a payload first, then drones flying to a pickup by the plan's order,
-then drones flying home, ties by name: a strict order, so two agents never yield to each other.
-An agent that strays from its path, or whose goal is blocked, re-plans too. A watchdog stops the
-run if nothing has moved or finished for `watchdog_s` (a deadlock).
+- **Safety** (every step): an agent takes its next step only if that keeps it at least the
+  required distance from where every other agent was last heard to be, with a buffer for the
+  others' own step and the bus latency; otherwise it hovers this step (a single integrator can
+  stop at once). Moving away from a too-close agent is always allowed. So no two drones outside
+  one group ever come closer than the safety distance, whatever the planner does.
+- **Liveness**: plans avoid the others' circles and velocity shadows (OMPL's Informed RRT*
+  behind a straight-line and a one-detour shortcut). An agent held by the safety layer for
+  `replan_after_s` re-plans around what holds it, unless what holds it is moving and has
+  priority (then it waits for it to pass). Priority: groups carrying a payload first, then
+  drones flying to a pickup by the plan's order, then drones flying home, ties by name; a strict
+  order, so two agents never wait for each other. A goal is blocked only by an agent standing
+  at its own goal. A watchdog stops the run if nothing has moved or finished for `watchdog_s`.
 """
 
 from __future__ import annotations
@@ -44,7 +48,9 @@ class SimConfig:
     """Clearance kept beyond touching: drones keep at least radius + radius + margin apart."""
     check_every_s: float = 0.1
     stray_m: float = 0.1
-    yield_limit_s: float = 4.0
+    replan_after_s: float = 0.3
+    yield_limit_s: float = 3.0
+    """Longest wait for a moving agent with priority before re-planning around it anyway."""
     plan_budget_s: float = 0.05
     watchdog_s: float = 30.0
     log_rate_hz: float = 10.0
@@ -70,9 +76,9 @@ class Agent:
     velocity: Point = (0.0, 0.0)
     needs_plan: bool = False
     blocked: bool = False
-    paused: bool = False
-    """Yielding for this tick."""
-    yielding_since: float | None = None
+    held_since: float | None = None
+    """Since when the safety layer has kept the agent from moving."""
+    held_by: str | None = None
     segment_start: Point | None = None
     """Where the current path segment began (to tell when the agent strays from it)."""
     born: float = 0.0
@@ -103,6 +109,8 @@ class SimBackend:
         self.planners: dict[str, GroupPlanner] = {}
         self.holds: list[tuple[float, int, Flight]] = []
         self.position_in_order = {i: j for j, i in enumerate(solution.order)}
+        self.slots: dict[int, dict[int, int]] = {}
+        self.slot_angle: dict[int, float] = {}
         # measurements
         self.flown = [0.0] * n
         self.last_xyz = [self.world.position(k) for k in range(n)]
@@ -146,10 +154,25 @@ class SimBackend:
         a.phase, a.flight, a.path = "land", None, []
 
     def advance(self) -> list[int]:
+        # Holds that are already over (zero service time) end now, without a control step.
+        now = self._due_holds()
+        if now:
+            return now
         while True:
             done = self._tick()
             if done:
                 return done
+
+    def _due_holds(self) -> list[int]:
+        finished = []
+        for h in sorted((h for h in self.holds if h[0] <= self.clock + 1e-9), key=lambda h: h[1]):
+            self.holds.remove(h)
+            if h[2].kind == "drop":
+                self.delivered += 1
+                self.events.append({"t": round(self.clock, 3), "kind": "drop", "mission": h[2].mission})
+                self._split(f"m{h[2].mission}")
+            finished.append(h[1])
+        return finished
 
     def close(self) -> None:
         for pl in self.planners.values():
@@ -175,11 +198,30 @@ class SimBackend:
         return self.agents[key]
 
     def _slot(self, f: Flight) -> Point:
-        group = self.s.drones[f.mission]
-        j = group.index(f.drones[0])
-        ox, oy = formation(len(group), self.cfg.formation_m)[j]
-        x, y = self.p.missions[f.mission].pickup
-        return (x + ox, y + oy)
+        """The drone's place around the pickup. The first member to set off fixes the
+        formation's orientation to face it; each later one takes the free place that faces it
+        best, so members rarely cross each other's way in."""
+        i, k = f.mission, f.drones[0]
+        c = len(self.s.drones[i])
+        x, y = self.p.missions[i].pickup
+        if c == 1:
+            return (x, y)
+        px, py = self._xy(k)
+        facing = math.atan2(py - y, px - x)
+        taken = self.slots.setdefault(i, {})
+        if not taken:
+            self.slot_angle[i] = facing
+        free = [j for j in range(c) if j not in taken.values()]
+
+        def turn(j: int) -> float:
+            d = (self.slot_angle[i] + 2 * math.pi * j / c - facing) % (2 * math.pi)
+            return min(d, 2 * math.pi - d)
+
+        j = min(free, key=lambda j: (turn(j), j))
+        taken[k] = j
+        angle = self.slot_angle[i] + 2 * math.pi * j / c
+        r = self.cfg.formation_m
+        return (x + r * math.cos(angle), y + r * math.sin(angle))
 
     def _form_group(self, f: Flight) -> None:
         i = f.mission
@@ -187,8 +229,8 @@ class SimBackend:
             self.agents.pop(f"d{k}", None)
             self.bus.leave(f"d{k}")
         key = f"m{i}"
-        offs = formation(len(f.drones), self.cfg.formation_m)
         centre = self.p.missions[i].pickup
+        offs = [(self._xy(k)[0] - centre[0], self._xy(k)[1] - centre[1]) for k in f.drones]
         a = Agent(key, f.drones, offs, self.cfg.formation_m * (len(f.drones) > 1) + crazyflie.RADIUS_M, centre,
                   phase="fly", flight=f, goal=f.target, needs_plan=True, born=self.clock)
         self.agents[key] = a
@@ -214,17 +256,22 @@ class SimBackend:
         self.bus.publish(GroupState(a.key, a.centre, a.velocity, a.radius, self.clock))
 
     def _separation(self, a: Agent, o: GroupState) -> float:
-        """Centre distance `a` keeps from `o`: touching plus the margin; drones about to lift
-        the same payload only keep the safety distance plus a little, or they could never meet
-        in formation."""
+        """Centre distance a plan keeps from `o`: the safety requirement plus the margin; drones
+        about to lift the same payload only add a little, or they could never meet in formation."""
+        extra = max(self.cfg.margin_m, 2 * self._buffer())
         if a.flight is not None and a.flight.kind == "empty" and o.key.startswith("d"):
             if int(o.key[1:]) in self.s.drones[a.flight.mission]:
-                return self.cfg.safety_m + 0.02
-        return a.radius + o.radius + self.cfg.margin_m
+                extra = 1.5 * self._buffer()
+        return self._required(a, o) + extra
+
+    def _buffer(self) -> float:
+        """What the safety layer adds to the required distance: the others' step and the bus
+        latency (plans keep more, so the safety layer does not stop a drone that follows one)."""
+        return self.p.speed * (self.cfg.dt + self.cfg.latency_s) + 0.005
 
     def _priority(self, a: Agent) -> tuple:
         if a.key.startswith("m"):
-            return (0, self.position_in_order[a.flight.mission], a.key)
+            return (0, self.position_in_order[int(a.key[1:])], a.key)
         if a.flight is not None and a.flight.kind == "empty":
             return (1, self.position_in_order[a.flight.mission], a.key)
         return (2, 0, a.key)
@@ -238,22 +285,14 @@ class SimBackend:
                 self.bus.publish(GroupState(a.key, a.centre, a.velocity, a.radius, self.clock))
         if self.clock + 1e-9 >= self._next_check:
             self._next_check += cfg.check_every_s
-            self._check_conflicts()
+            self._check_progress()
         self._plan_pending()
         self._move()
         self.world.step()
         self._step += 1
         self.clock = self._step * cfg.dt
         moved = self._measure()
-        finished = self._arrivals()
-        due = sorted((h for h in self.holds if h[0] <= self.clock + 1e-9), key=lambda h: h[1])
-        for h in due:
-            self.holds.remove(h)
-            if h[2].kind == "drop":
-                self.delivered += 1
-                self.events.append({"t": round(self.clock, 3), "kind": "drop", "mission": h[2].mission})
-                self._split(f"m{h[2].mission}")
-            finished.append(h[1])
+        finished = self._arrivals() + self._due_holds()
         if self.clock + 1e-9 >= self._next_log:
             self._next_log += 1.0 / cfg.log_rate_hz
             self._log_frame()
@@ -265,50 +304,23 @@ class SimBackend:
             raise Deadlock(f"the run passed its time cap of {cfg.max_time_s:g} s")
         return finished
 
-    def _check_conflicts(self) -> None:
+    def _check_progress(self) -> None:
+        """Re-plan agents that strayed, that are blocked, or that the safety layer has held."""
         cfg = self.cfg
         for a in sorted(self.agents.values(), key=lambda a: a.key):
             if a.phase != "fly":
                 continue
-            a.paused = False
-            if a.blocked:
+            if a.blocked or (a.path and self._off_path(a) > cfg.stray_m) or (not a.path and a.goal is not None):
                 a.needs_plan = True
                 continue
-            if a.path and self._off_path(a) > cfg.stray_m:
-                a.needs_plan = True
+            if a.held_since is None or self.clock - a.held_since < cfg.replan_after_s - 1e-9:
                 continue
-            others = self.bus.read(self.clock, exclude=a.key)
-            conflict = self._first_conflict(a, others)
-            if conflict is None:
-                a.yielding_since = None
-                if not a.path and a.goal is not None:
-                    a.needs_plan = True
-                continue
-            other = self.agents.get(conflict.key)
-            if conflict.speed < 0.01 or other is None:
+            other = self.agents.get(a.held_by)
+            moving_with_priority = (other is not None and other.phase in ("fly", "takeoff", "land")
+                                    and (other.velocity != (0.0, 0.0)) and self._priority(other) < self._priority(a))
+            if not moving_with_priority or self.clock - a.held_since >= cfg.yield_limit_s:
                 a.needs_plan = True
-            elif self._priority(other) < self._priority(a):
-                if a.yielding_since is None:
-                    a.yielding_since = self.clock
-                    self.events.append({"t": round(self.clock, 3), "kind": "yield", "agent": a.key,
-                                        "to": other.key})
-                if self.clock - a.yielding_since > cfg.yield_limit_s:
-                    a.needs_plan = True
-                    a.yielding_since = None
-                else:
-                    a.paused = True
-
-    def _first_conflict(self, a: Agent, others: list[GroupState]) -> GroupState | None:
-        cfg = self.cfg
-        steps = int(cfg.horizon_s / 0.1)
-        ahead = [self._along(a, 0.1 * j * self.p.speed) for j in range(steps + 1)]
-        for j, q in enumerate(ahead):
-            tau = 0.1 * j
-            for o in others:
-                ox, oy = o.position[0] + o.velocity[0] * tau, o.position[1] + o.velocity[1] * tau
-                if math.hypot(q[0] - ox, q[1] - oy) < self._separation(a, o):
-                    return o
-        return None
+                a.held_since = self.clock  # give the new plan its own time
 
     def _along(self, a: Agent, distance: float) -> Point:
         pos = a.centre
@@ -355,6 +367,9 @@ class SimBackend:
                        if a.needs_plan and a.phase == "fly" and self.clock - a.born >= heard - 1e-9), key=lambda a: a.key)
         if not todo:
             return
+        # Agents standing at their goal (waiting at a pickup, holding, or done) block goals;
+        # agents that are only passing, yielding or themselves blocked do not.
+        settled = frozenset(a.key for a in self.agents.values() if a.phase == "hover" and a.flight is None)
         futures = []
         for a in todo:
             clearance = a.radius + self.cfg.margin_m
@@ -363,7 +378,7 @@ class SimBackend:
                 sh = shadow(o, self.cfg.horizon_s)
                 # keep `separation` between centres: shadow radius + clearance
                 shadows.append(Shadow(sh.key, sh.a, sh.b, self._separation(a, o) - clearance))
-            futures.append((a, self._planner(a.key).submit(a.centre, a.goal, shadows, clearance)))
+            futures.append((a, self._planner(a.key).submit(a.centre, a.goal, shadows, clearance, settled)))
         for a, fut in futures:  # gathered in a fixed order: the run does not depend on thread timing
             r = fut.result()
             self.plans += 1
@@ -380,9 +395,25 @@ class SimBackend:
                 self.paths.append({"t": round(self.clock, 3), "agent": a.key,
                                    "points": [[round(x, 3), round(y, 3)] for x, y in r.path]})
 
+    def _required(self, a: Agent, o: GroupState) -> float:
+        """Centre distance that keeps every member of `a` and `o` the safety distance apart."""
+        r = crazyflie.RADIUS_M
+        return (a.radius - r) + (o.radius - r) + self.cfg.safety_m
+
+    def _safe(self, a: Agent, target: Point, others: list[GroupState]) -> str | None:
+        """None if stepping to `target` is safe, else the key of the agent in the way."""
+        buffer = self._buffer()
+        for o in others:
+            need = self._required(a, o) + buffer
+            now = math.dist(a.centre, o.position)
+            after = math.dist(target, o.position)
+            if after < need and after < now:
+                return o.key
+        return None
+
     def _move(self) -> None:
         cfg, v = self.cfg, self.p.speed
-        for a in self.agents.values():
+        for a in sorted(self.agents.values(), key=lambda a: a.key):
             vx = vy = vz = 0.0
             if a.phase == "takeoff":
                 k = a.drones[0]
@@ -395,9 +426,20 @@ class SimBackend:
                 if self.z[k] + vz * cfg.dt <= crazyflie.RADIUS_M + 1e-9:
                     a.phase = "landed"
                     self.bus.leave(a.key)
-            elif a.phase == "fly" and a.path and not a.blocked and not a.paused:
-                target = self._consume(a, v * cfg.dt)
-                vx, vy = (target[0] - a.centre[0]) / cfg.dt, (target[1] - a.centre[1]) / cfg.dt
+            elif a.phase == "fly" and a.path and not a.blocked:
+                target = self._along(a, v * cfg.dt)
+                others = [o for o in self.bus.read(self.clock, exclude=a.key)
+                          if self.agents.get(o.key) is None or self.agents[o.key].phase != "landed"]
+                blocker = self._safe(a, target, others)
+                if blocker is None:
+                    self._consume(a, v * cfg.dt)
+                    vx, vy = (target[0] - a.centre[0]) / cfg.dt, (target[1] - a.centre[1]) / cfg.dt
+                    a.held_since = a.held_by = None
+                else:
+                    if a.held_since is None:
+                        a.held_since = self.clock
+                        self.events.append({"t": round(self.clock, 3), "kind": "hold", "agent": a.key, "by": blocker})
+                    a.held_by = blocker
             a.velocity = (vx, vy)
             for k in a.drones:
                 self.world.command(k, (vx, vy, vz))
