@@ -91,7 +91,7 @@ class GroupPlanner:
                 sh = Shadow(sh.key, sh.a, sh.a, sh.radius)
                 gap = sh.distance(start)
                 if gap < radius:
-                    sh = Shadow(sh.key, sh.a, sh.a, sh.radius - (radius - gap) - 1e-3)
+                    sh = Shadow(sh.key, sh.a, sh.a, sh.radius - (radius - gap) - 1e-9)
             # Near the goal only where a group is now counts, and only if it stays there.
             if sh.distance(goal) < radius:
                 sh = Shadow(sh.key, sh.a, sh.a, sh.radius)

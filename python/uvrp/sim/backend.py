@@ -40,10 +40,12 @@ class Deadlock(RuntimeError):
 
 @dataclass(frozen=True)
 class SimConfig:
-    dt: float = 0.05
+    dt: float = 0.025
+    """Control period (40 Hz)."""
     latency_s: float = 0.00394
     """Bus latency; the paper measured up to 3.94 ms."""
-    horizon_s: float = 1.5
+    horizon_s: float = 1.0
+    """How far ahead a velocity shadow reaches."""
     margin_m: float = 0.1
     """Clearance kept beyond touching: drones keep at least radius + radius + margin apart."""
     check_every_s: float = 0.1
@@ -79,10 +81,16 @@ class Agent:
     held_since: float | None = None
     """Since when the safety layer has kept the agent from moving."""
     held_by: str | None = None
+    blocked_since: float | None = None
+    evading_for: str | None = None
+    """The agent whose goal this one has stepped away from."""
+    home: Point | None = None
+    """Where an evading agent goes back to."""
     segment_start: Point | None = None
     """Where the current path segment began (to tell when the agent strays from it)."""
-    born: float = 0.0
-    """When the agent appeared; it plans only once the bus can have told it about the others."""
+    siblings: tuple[str, ...] = ()
+    """Agents that split from the same group at the same moment: they know each other's
+    position without the bus."""
 
 
 def formation(c: int, radius: float) -> list[Point]:
@@ -231,8 +239,9 @@ class SimBackend:
         key = f"m{i}"
         centre = self.p.missions[i].pickup
         offs = [(self._xy(k)[0] - centre[0], self._xy(k)[1] - centre[1]) for k in f.drones]
-        a = Agent(key, f.drones, offs, self.cfg.formation_m * (len(f.drones) > 1) + crazyflie.RADIUS_M, centre,
-                  phase="fly", flight=f, goal=f.target, needs_plan=True, born=self.clock)
+        spread = max(math.hypot(*o) for o in offs)
+        a = Agent(key, f.drones, offs, spread + crazyflie.RADIUS_M, centre,
+                  phase="fly", flight=f, goal=f.target, needs_plan=True)
         self.agents[key] = a
         for k in f.drones:
             self.member_of[k] = key
@@ -245,10 +254,12 @@ class SimBackend:
         i = int(key[1:])
         x, y = a.centre
         self.world.place_payload(i, (x, y, 0.02))
-        for k in a.drones:
-            self.member_of[k] = f"d{k}"
-            self.agents[f"d{k}"] = Agent(f"d{k}", (k,), [(0.0, 0.0)], crazyflie.RADIUS_M, self._xy(k), born=self.clock)
-            self._announce(self.agents[f"d{k}"])
+        keys = tuple(f"d{k}" for k in a.drones)
+        for k, key in zip(a.drones, keys):
+            self.member_of[k] = key
+            self.agents[key] = Agent(key, (k,), [(0.0, 0.0)], crazyflie.RADIUS_M, self._xy(k),
+                                     siblings=tuple(x for x in keys if x != key))
+            self._announce(self.agents[key])
 
     def _announce(self, a: Agent) -> None:
         """A new agent tells the bus where it is straight away (it reaches the others after
@@ -307,6 +318,7 @@ class SimBackend:
     def _check_progress(self) -> None:
         """Re-plan agents that strayed, that are blocked, or that the safety layer has held."""
         cfg = self.cfg
+        self._make_way()
         for a in sorted(self.agents.values(), key=lambda a: a.key):
             if a.phase != "fly":
                 continue
@@ -321,6 +333,45 @@ class SimBackend:
             if not moving_with_priority or self.clock - a.held_since >= cfg.yield_limit_s:
                 a.needs_plan = True
                 a.held_since = self.clock  # give the new plan its own time
+
+    def _known(self, a: Agent) -> list[GroupState]:
+        """What `a` knows of the others: the bus, plus its siblings from a split."""
+        heard = self.bus.read(self.clock, exclude=a.key)
+        keys = {o.key for o in heard}
+        for key in a.siblings:
+            b = self.agents.get(key)
+            if key not in keys and b is not None:
+                heard.append(GroupState(key, b.centre, b.velocity, b.radius, self.clock))
+        return heard
+
+    def _make_way(self) -> None:
+        """An agent standing where another must go (a waiting drone on a delivery point, say)
+        steps aside after `replan_after_s`, and goes back once the other has come and gone."""
+        for a in sorted(self.agents.values(), key=lambda a: a.key):
+            if a.phase == "fly" and a.blocked and a.goal is not None and a.blocked_since is not None \
+                    and self.clock - a.blocked_since >= self.cfg.replan_after_s:
+                for b in sorted(self.agents.values(), key=lambda b: b.key):
+                    if b is a or b.phase != "hover" or b.flight is not None or b.evading_for is not None:
+                        continue
+                    need = self._separation(a, GroupState(b.key, b.centre, (0.0, 0.0), b.radius, self.clock))
+                    d = math.dist(b.centre, a.goal)
+                    if d >= need:
+                        continue
+                    ux, uy = ((b.centre[0] - a.goal[0]) / d, (b.centre[1] - a.goal[1]) / d) if d > 1e-9 else (0.0, 1.0)
+                    away = need + 0.1
+                    b.home, b.evading_for = b.centre, a.key
+                    b.goal = (a.goal[0] + ux * away, a.goal[1] + uy * away)
+                    b.phase, b.needs_plan, b.path = "fly", True, []
+                    self.events.append({"t": round(self.clock, 3), "kind": "make-way", "agent": b.key, "for": a.key})
+        for b in sorted(self.agents.values(), key=lambda b: b.key):
+            if b.evading_for is None or b.phase != "hover" or b.goal is not None:
+                continue
+            other = self.agents.get(b.evading_for)
+            gone = other is None or other.phase != "fly" and other.flight is None and \
+                math.dist(other.centre, b.home) > self._separation(b, GroupState(other.key, other.centre, (0.0, 0.0),
+                                                                               other.radius, self.clock))
+            if gone or (other is not None and other.goal is None and other.flight is None and other.phase != "hover"):
+                b.goal, b.evading_for, b.phase, b.needs_plan = b.home, None, "fly", True
 
     def _along(self, a: Agent, distance: float) -> Point:
         pos = a.centre
@@ -362,9 +413,7 @@ class SimBackend:
         return self.planners[key]
 
     def _plan_pending(self) -> None:
-        heard = self.cfg.latency_s
-        todo = sorted((a for a in self.agents.values()
-                       if a.needs_plan and a.phase == "fly" and self.clock - a.born >= heard - 1e-9), key=lambda a: a.key)
+        todo = sorted((a for a in self.agents.values() if a.needs_plan and a.phase == "fly"), key=lambda a: a.key)
         if not todo:
             return
         # Agents standing at their goal (waiting at a pickup, holding, or done) block goals;
@@ -374,7 +423,7 @@ class SimBackend:
         for a in todo:
             clearance = a.radius + self.cfg.margin_m
             shadows = []
-            for o in self.bus.read(self.clock, exclude=a.key):
+            for o in self._known(a):
                 sh = shadow(o, self.cfg.horizon_s)
                 # keep `separation` between centres: shadow radius + clearance
                 shadows.append(Shadow(sh.key, sh.a, sh.b, self._separation(a, o) - clearance))
@@ -389,9 +438,11 @@ class SimBackend:
                 self.events.append({"t": round(self.clock, 3), "kind": "replan", "agent": a.key})
             a.needs_plan = False
             if r.path is None:
+                if not a.blocked:
+                    a.blocked_since = self.clock
                 a.blocked, a.path = True, []
             else:
-                a.blocked, a.path, a.segment_start = False, list(r.path[1:]), a.centre
+                a.blocked, a.blocked_since, a.path, a.segment_start = False, None, list(r.path[1:]), a.centre
                 self.paths.append({"t": round(self.clock, 3), "agent": a.key,
                                    "points": [[round(x, 3), round(y, 3)] for x, y in r.path]})
 
@@ -428,7 +479,7 @@ class SimBackend:
                     self.bus.leave(a.key)
             elif a.phase == "fly" and a.path and not a.blocked:
                 target = self._along(a, v * cfg.dt)
-                others = [o for o in self.bus.read(self.clock, exclude=a.key)
+                others = [o for o in self._known(a)
                           if self.agents.get(o.key) is None or self.agents[o.key].phase != "landed"]
                 blocker = self._safe(a, target, others)
                 if blocker is None:
@@ -483,9 +534,12 @@ class SimBackend:
     def _arrivals(self) -> list[int]:
         done = []
         for a in sorted(self.agents.values(), key=lambda a: a.key):
-            if a.phase == "fly" and a.flight is not None and not a.path and not a.needs_plan and not a.blocked \
+            if a.phase == "fly" and not a.path and not a.needs_plan and not a.blocked \
                     and a.goal is not None and math.dist(a.centre, a.goal) < 1e-5:
-                done.append(a.flight.id)
+                if a.flight is not None:
+                    done.append(a.flight.id)
+                elif a.evading_for is None:
+                    a.home = None  # back from stepping aside
                 a.phase, a.flight, a.goal = "hover", None, None
         return done
 
