@@ -111,6 +111,46 @@ def cmd_pareto(a: argparse.Namespace) -> int:
     return 0
 
 
+def cmd_simulate(a: argparse.Namespace) -> int:
+    from .sim import SimConfig, simulate
+
+    log = a.log if a.log is not None else a.solution.with_suffix(".simlog.json")
+    _not_an_input(log, a.problem, a.solution)
+    problem = read_problem(a.problem)
+    solution = read_solution(a.solution, problem)
+    if not a.latency_ms >= 0:
+        raise UvrpError(f"--latency-ms: must be non-negative, got {a.latency_ms}")
+    cfg = SimConfig(latency_s=a.latency_ms / 1000.0, gui=a.gui)
+    with bar("simulating", None, a.quiet, unit="s") as b:
+        def progress(t: float, total: float) -> None:
+            b.total = round(total, 1)
+            b.n = round(t, 1)
+            b.refresh()
+        result = simulate(problem, solution, cfg, seed=a.seed, progress=progress)
+    path = result.write_log(log)
+    print(result.report.summary())
+    if not a.quiet:
+        print(f"wrote {path}", file=sys.stderr)
+    return 0 if not result.report.deadlock else 1
+
+
+def cmd_sim_vs_predicted(a: argparse.Namespace) -> int:
+    from .experiments import sim_vs_predicted as svp
+    from .experiments.runners import ProcessRunner
+
+    sizes = svp.SIZES if not a.sizes else tuple(_size(s) for s in a.sizes)
+    if a.solver not in SOLVERS or a.solver == "exact":
+        raise UvrpError(f"--solver: unknown or unsuitable solver {a.solver!r}")
+    with bar("trials", a.trials * len(sizes), a.quiet, unit="trial") as b:
+        result = svp.run(a.trials, sizes, solver=a.solver, seed=a.seed, runner=ProcessRunner(a.workers),
+                         on_done=lambda: b.update(1))
+    paths = result.write(a.output)
+    print(result.markdown())
+    if not a.quiet:
+        print("wrote " + ", ".join(str(p) for p in paths), file=sys.stderr)
+    return 0
+
+
 def _size(text: str) -> tuple[int, int]:
     try:
         n, m = (int(x) for x in text.split(","))
@@ -190,6 +230,26 @@ def build_parser() -> argparse.ArgumentParser:
     pa.add_argument("-o", "--output", type=Path, default=Path("results/pareto"))
     common(pa)
     pa.set_defaults(func=cmd_pareto)
+
+    sv = xs.add_parser("sim-vs-predicted", help="the paper's predicted-against-simulated table")
+    sv.add_argument("--trials", "-t", type=int, default=5, help="trials per size (the paper: 50)")
+    sv.add_argument("--sizes", nargs="+", metavar="N,M", help="sizes (default: 3,15 4,20 5,25 5,30)")
+    sv.add_argument("--solver", default="saga", help="planner of each trial (the paper: saga)")
+    sv.add_argument("--seed", type=int, default=0)
+    sv.add_argument("--workers", type=int, default=None, help="worker processes (default: all cores)")
+    sv.add_argument("-o", "--output", type=Path, default=Path("results/sim-vs-predicted"))
+    common(sv)
+    sv.set_defaults(func=cmd_sim_vs_predicted)
+
+    sm = sub.add_parser("simulate", help="fly a plan in the PyBullet simulator with path planning")
+    sm.add_argument("problem", type=Path)
+    sm.add_argument("solution", type=Path)
+    sm.add_argument("--log", type=Path, help="JSON log to write (default: SOLUTION.simlog.json)")
+    sm.add_argument("--latency-ms", type=float, default=3.94, help="message bus latency (default 3.94 ms)")
+    sm.add_argument("--seed", type=int, default=0)
+    sm.add_argument("--gui", action="store_true", help="open PyBullet's window")
+    common(sm)
+    sm.set_defaults(func=cmd_simulate)
 
     d = sub.add_parser("demo", help="generate, solve and compare on the embedded default")
     d.add_argument("-o", "--output", type=Path, default=Path("uvrp-demo"))

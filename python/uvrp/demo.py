@@ -19,6 +19,7 @@ from .solve import DEFAULT_SOLVER, Result, solve
 
 DEFAULT_DRONES = 5
 DEFAULT_MISSIONS = 25
+DEPOT_SEPARATION_M = 0.6
 DEMO_SOLVERS = ("random", "saga", DEFAULT_SOLVER)
 
 
@@ -57,10 +58,12 @@ def run(
     missions: int = DEFAULT_MISSIONS,
     mu: float = DEFAULT_MU,
     quiet: bool = False,
+    simulate: bool = True,
     echo: Callable[[str], None] = print,
 ) -> DemoResult:
     out = Path(output_dir)
-    problem = generate("paper", drones, missions, seed)
+    # Depots apart so that the swarm can take off safely in the simulation.
+    problem = generate("paper", drones, missions, seed, min_depot_separation=DEPOT_SEPARATION_M)
     say = (lambda s: None) if quiet else echo
     say(f"Instance: paper preset, {drones} drones, {missions} missions "
         f"({sum(c > 1 for c in problem.required)} need a group), seed {seed}")
@@ -78,7 +81,18 @@ def run(
     best = results[DEFAULT_SOLVER]
     say(f"{DEFAULT_SOLVER} (the default solver): J {best.cost:.2f}, at most {100 * best.gap:.1f}% above the optimum "
         f"(lower bound {best.bound.cost:.2f}).")
-    say("")
+    if simulate:
+        from .sim import simulate as fly
+
+        with bar("simulating the plan", None, quiet, unit="s") as b:
+            def progress(t: float, total: float) -> None:
+                b.total, b.n = round(total, 1), round(t, 1)
+                b.refresh()
+            sim = fly(problem, best.solution, seed=seed, progress=progress)
+        files.append(sim.write_log(out / f"simulation-{DEFAULT_SOLVER}.json"))
+        say(f"Simulated in PyBullet with decentralised path planning ({DEFAULT_SOLVER} plan):")
+        say(sim.report.summary())
+        say("")
     say("Files:")
     for f in files:
         say(f"  {f}")

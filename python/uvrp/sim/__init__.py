@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import math
 import time
+from collections.abc import Callable
 from dataclasses import asdict, dataclass
 from pathlib import Path
 
@@ -75,8 +76,10 @@ class SimResult:
         return write_json(path, self.log)
 
 
-def simulate(problem: Problem, solution: Solution, config: SimConfig = SimConfig(), seed: int = 0) -> SimResult:
-    """Flies `solution` in a headless PyBullet world (config.gui for a window)."""
+def simulate(problem: Problem, solution: Solution, config: SimConfig = SimConfig(), seed: int = 0,
+             progress: Callable[[float, float], None] | None = None) -> SimResult:
+    """Flies `solution` in a headless PyBullet world (config.gui for a window).
+    `progress(simulated_s, predicted_s)` is called about once per simulated second."""
     from ..planning.planner import seed_ompl
 
     seed_ompl(seed)
@@ -87,6 +90,8 @@ def simulate(problem: Problem, solution: Solution, config: SimConfig = SimConfig
         cfg = SimConfig(**{**asdict(cfg), "max_time_s": 3 * predicted.time + 120})
     clock = time.perf_counter()
     backend = SimBackend(problem, solution, cfg)
+    if progress is not None:
+        backend.on_second = lambda t: progress(t, predicted.time)
     reason = ""
     try:
         bound = 100 * (problem.num_missions * (problem.num_drones + 3) + problem.num_drones) + 100

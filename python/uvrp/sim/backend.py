@@ -23,6 +23,7 @@ Two layers keep the swarm safe and moving:
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass, field
 
 from ..model import Problem, Solution
@@ -137,6 +138,7 @@ class SimBackend:
         self._next_check = 0.0
         self._last_progress = 0.0
         self._step = 0
+        self.on_second: Callable[[float], None] | None = None
 
     # -- the Backend interface -----------------------------------------------------------------
 
@@ -304,6 +306,8 @@ class SimBackend:
         self.clock = self._step * cfg.dt
         moved = self._measure()
         finished = self._arrivals() + self._due_holds()
+        if self.on_second is not None and int(self.clock) != int(self.clock - cfg.dt):
+            self.on_second(self.clock)
         if self.clock + 1e-9 >= self._next_log:
             self._next_log += 1.0 / cfg.log_rate_hz
             self._log_frame()

@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import contextlib
 import os
+import sys
 
 from . import crazyflie
 
@@ -13,27 +14,24 @@ Point3 = tuple[float, float, float]
 
 
 @contextlib.contextmanager
-def _quiet_stdout():
-    # pybullet prints its build time on import and on connect, from C, to stdout.
-    fd = os.dup(1)
+def _quiet_import():
+    # pybullet writes its build time to stderr (fd 2, from C) on import.
+    sys.stderr.flush()
+    saved = os.dup(2)
     devnull = os.open(os.devnull, os.O_WRONLY)
     try:
-        os.dup2(devnull, 1)
+        os.dup2(devnull, 2)
         yield
     finally:
-        with contextlib.suppress(Exception):  # flush C's stdout buffer while it still points at /dev/null
-            import ctypes
-
-            ctypes.CDLL(None).fflush(None)
-        os.dup2(fd, 1)
-        os.close(fd)
+        os.dup2(saved, 2)
+        os.close(saved)
         os.close(devnull)
 
 
 class World:
     def __init__(self, depots: list[tuple[float, float]], payloads: list[tuple[float, float]], dt: float,
                  gui: bool = False) -> None:
-        with _quiet_stdout():
+        with _quiet_import():
             import pybullet as pb
 
             self.pb = pb
@@ -76,5 +74,5 @@ class World:
                                                 physicsClientId=self.client)
 
     def close(self) -> None:
-        with contextlib.suppress(Exception):
+        with contextlib.suppress(Exception), _quiet_import():
             self.pb.disconnect(physicsClientId=self.client)

@@ -1,0 +1,130 @@
+"""The paper's table "Comparing SAGA and simulation with path planning", reproduced: for each size
+one instance; each trial plans it anew (the solver with the trial's seed) and flies the plan in
+the simulator; mean and 95% interval of predicted and actual distance and time.
+
+Instances use the paper preset with depots at least `DEPOT_SEPARATION_M` apart (so the swarm
+can take off safely).
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+from collections.abc import Callable, Sequence
+from dataclasses import asdict, dataclass
+from pathlib import Path
+from typing import Any
+
+from ..generate import generate
+from ..io import write_json, write_text
+from ..solve import solve
+from ..stats import mean_ci
+from .runners import Runner, default_runner
+from .table2 import derived_seed
+
+SIZES: tuple[tuple[int, int], ...] = ((3, 15), (4, 20), (5, 25), (5, 30))
+DEPOT_SEPARATION_M = 0.6
+PAPER_TRIALS = 50
+
+#: The paper's table: (n, m) -> (predicted distance, predicted time, actual distance, actual time),
+#: each (mean, 95% half-width). Its instances are not ours (its predicted values are about 2.5x
+#: ours at equal size), so compare the errors actual / predicted, not the values.
+PAPER = {
+    (3, 15): ((302.0, 4.6), (245.7, 5.1), (377.0, 0.6), (256.2, 0.9)),
+    (4, 20): ((419.6, 4.5), (295.2, 5.1), (509.3, 1.0), (336.8, 1.7)),
+    (5, 25): ((378.4, 2.6), (202.8, 2.8), (495.3, 1.1), (208.1, 2.3)),
+    (5, 30): ((465.0, 4.2), (259.3, 5.1), (665.5, 2.8), (298.2, 5.2)),
+}
+
+
+@dataclass(frozen=True)
+class Trial:
+    drones: int
+    missions: int
+    trial: int
+    instance_seed: int
+    seed: int
+    solver: str
+
+
+def run_trial(t: Trial) -> dict[str, Any]:
+    from ..sim import simulate
+
+    problem = generate("paper", t.drones, t.missions, t.instance_seed, min_depot_separation=DEPOT_SEPARATION_M)
+    plan = solve(problem, t.solver, seed=t.seed, params={"threads": 1} if t.solver == "lns" else None)
+    report = simulate(problem, plan.solution, seed=t.seed).report
+    return {"n": t.drones, "m": t.missions, "trial": t.trial, "seed": t.seed, **asdict(report)}
+
+
+@dataclass(frozen=True)
+class SimVsPredicted:
+    rows: tuple[dict[str, Any], ...]
+    sizes: tuple[tuple[int, int], ...]
+    solver: str
+    trials: int
+
+    def of(self, size: tuple[int, int]) -> list[dict[str, Any]]:
+        return [r for r in self.rows if (r["n"], r["m"]) == size]
+
+    def markdown(self) -> str:
+        lines = [f"Predicted ({self.solver}) against simulated with path planning: {self.trials} trials per size "
+                 f"(the paper: {PAPER_TRIALS}), mean ± 95% CI. `paper err` is the paper's actual / predicted - 1.", "",
+                 "| n, m | predicted dist (m) | actual dist (m) | dist err | paper err | predicted time (s) "
+                 "| actual time (s) | time err | paper err | delivered | collisions | deadlocks | min sep (m) "
+                 "| re-plans | x real time |",
+                 "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
+        for size in self.sizes:
+            rs = self.of(size)
+            pd, ad = mean_ci([r["predicted_distance_m"] for r in rs]), mean_ci([r["actual_distance_m"] for r in rs])
+            pt, at = mean_ci([r["predicted_time_s"] for r in rs]), mean_ci([r["actual_time_s"] for r in rs])
+            paper = PAPER.get(size)
+            perr_d = f"{100 * (paper[2][0] / paper[0][0] - 1):+.1f}%" if paper else ""
+            perr_t = f"{100 * (paper[3][0] / paper[1][0] - 1):+.1f}%" if paper else ""
+            delivered = sum(r["delivered"] for r in rs)
+            total = sum(r["missions"] for r in rs)
+            minsep = min(r["min_separation_m"] for r in rs)
+            rt = sum(r["actual_time_s"] for r in rs) / max(1e-9, sum(r["wall_time_s"] for r in rs))
+            lines.append(
+                f"| {size[0]}, {size[1]} | {pd[0]:.1f} ± {pd[1]:.1f} | {ad[0]:.1f} ± {ad[1]:.1f} | "
+                f"{100 * (ad[0] / pd[0] - 1):+.1f}% | {perr_d} | {pt[0]:.1f} ± {pt[1]:.1f} | {at[0]:.1f} ± {at[1]:.1f} | "
+                f"{100 * (at[0] / pt[0] - 1):+.1f}% | {perr_t} | {delivered}/{total} | "
+                f"{sum(r['collisions'] for r in rs)} | {sum(r['deadlock'] for r in rs)} | {minsep:.3f} | "
+                f"{sum(r['replans'] for r in rs) / len(rs):.0f} | {rt:.0f} |")
+        errors = [r["actual_time_s"] / r["predicted_time_s"] - 1 for r in self.rows if not r["deadlock"]]
+        if errors:
+            lines += ["", f"Mean time error over all completed trials: {100 * sum(errors) / len(errors):+.1f}%."]
+        return "\n".join(lines) + "\n"
+
+    def csv(self) -> str:
+        buf = io.StringIO()
+        keys = list(self.rows[0].keys()) if self.rows else []
+        w = csv.DictWriter(buf, keys)
+        w.writeheader()
+        for r in self.rows:
+            w.writerow(r)
+        return buf.getvalue()
+
+    def write(self, directory: str | Path) -> list[Path]:
+        d = Path(directory)
+        return [write_text(d / "sim-vs-predicted.md", self.markdown()), write_text(d / "sim-vs-predicted.csv", self.csv()),
+                write_json(d / "sim-vs-predicted.json", {"solver": self.solver, "trials": self.trials,
+                                                         "sizes": [list(s) for s in self.sizes], "rows": list(self.rows)})]
+
+
+def run(
+    trials: int = 5,
+    sizes: Sequence[tuple[int, int]] = SIZES,
+    *,
+    solver: str = "saga",
+    seed: int = 0,
+    runner: Runner | None = None,
+    on_done: Callable[[], None] | None = None,
+) -> SimVsPredicted:
+    from ..errors import UvrpError
+
+    if trials < 1:
+        raise UvrpError(f"trials: must be at least 1, got {trials}")
+    tasks = [Trial(n, m, t, derived_seed(seed, n, m), derived_seed(seed, n, m, t, 2), solver)
+             for n, m in sizes for t in range(trials)]
+    rows = (runner or default_runner()).map(run_trial, tasks, on_done)
+    return SimVsPredicted(tuple(rows), tuple(tuple(s) for s in sizes), solver, trials)
