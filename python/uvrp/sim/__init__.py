@@ -101,6 +101,7 @@ def simulate(problem: Problem, solution: Solution, config: SimConfig = SimConfig
         reason, events = str(e), []
     finally:
         backend.close()
+    backend.final_frame()
     wall = time.perf_counter() - clock
     report = SimReport(
         missions=problem.num_missions,

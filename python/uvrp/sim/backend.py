@@ -87,6 +87,8 @@ class Agent:
     """The agent whose goal this one has stepped away from."""
     home: Point | None = None
     """Where an evading agent goes back to."""
+    resume: Point | None = None
+    """The goal a flying agent returns to after stepping aside."""
     segment_start: Point | None = None
     """Where the current path segment began (to tell when the agent strays from it)."""
     siblings: tuple[str, ...] = ()
@@ -278,9 +280,10 @@ class SimBackend:
         return self._required(a, o) + extra
 
     def _buffer(self) -> float:
-        """What the safety layer adds to the required distance: the others' step and the bus
-        latency (plans keep more, so the safety layer does not stop a drone that follows one)."""
-        return self.p.speed * (self.cfg.dt + self.cfg.latency_s) + 0.005
+        """What the safety layer adds to the required distance: how far another agent can have
+        moved since its last message arrived (a control period plus the bus latency) and will
+        move during this step (plans keep more, so the safety layer rarely stops a planned path)."""
+        return self.p.speed * (2 * self.cfg.dt + self.cfg.latency_s) + 0.005
 
     def _priority(self, a: Agent) -> tuple:
         if a.key.startswith("m"):
@@ -332,6 +335,10 @@ class SimBackend:
             if a.held_since is None or self.clock - a.held_since < cfg.replan_after_s - 1e-9:
                 continue
             other = self.agents.get(a.held_by)
+            if other is not None and other.held_by == a.key and other.held_since is not None \
+                    and self._priority(a) > self._priority(other):
+                self._step_aside(a, other)
+                continue
             moving_with_priority = (other is not None and other.phase in ("fly", "takeoff", "land")
                                     and (other.velocity != (0.0, 0.0)) and self._priority(other) < self._priority(a))
             if not moving_with_priority or self.clock - a.held_since >= cfg.yield_limit_s:
@@ -347,6 +354,31 @@ class SimBackend:
             if key not in keys and b is not None:
                 heard.append(GroupState(key, b.centre, b.velocity, b.radius, self.clock))
         return heard
+
+    def _step_aside(self, a: Agent, other: Agent) -> None:
+        """Two agents hold each other (each wants to pass where the other is): the one with
+        lower priority, `a`, moves off the other's way (sideways to the other's path, to the
+        side it already leans to), then goes on to its own goal."""
+        ahead = other.path[0] if other.path else a.centre
+        ux, uy = ahead[0] - other.centre[0], ahead[1] - other.centre[1]
+        norm = math.hypot(ux, uy)
+        if norm < 1e-9:
+            ux, uy = a.centre[0] - other.centre[0], a.centre[1] - other.centre[1]
+            norm = math.hypot(ux, uy) or 1.0
+        ux, uy = ux / norm, uy / norm
+        side = (a.centre[0] - other.centre[0]) * -uy + (a.centre[1] - other.centre[1]) * ux
+        clearance = self._separation(a, GroupState(other.key, other.centre, (0.0, 0.0), other.radius, self.clock))
+        x0, y0, x1, y1 = self.bounds
+        for sign in ((1.0, -1.0) if side >= 0 else (-1.0, 1.0)):
+            q = (a.centre[0] - sign * uy * (clearance + 0.1), a.centre[1] + sign * ux * (clearance + 0.1))
+            if x0 <= q[0] <= x1 and y0 <= q[1] <= y1:
+                break
+        else:
+            return
+        a.resume = a.resume if a.resume is not None else a.goal
+        a.goal, a.needs_plan, a.path = q, True, []
+        a.held_since = self.clock
+        self.events.append({"t": round(self.clock, 3), "kind": "step-aside", "agent": a.key, "for": other.key})
 
     def _make_way(self) -> None:
         """An agent standing where another must go (a waiting drone on a delivery point, say)
@@ -540,12 +572,20 @@ class SimBackend:
         for a in sorted(self.agents.values(), key=lambda a: a.key):
             if a.phase == "fly" and not a.path and not a.needs_plan and not a.blocked \
                     and a.goal is not None and math.dist(a.centre, a.goal) < 1e-5:
+                if a.resume is not None:  # stepped aside: now on to the real goal
+                    a.goal, a.resume, a.needs_plan = a.resume, None, True
+                    continue
                 if a.flight is not None:
                     done.append(a.flight.id)
                 elif a.evading_for is None:
-                    a.home = None  # back from stepping aside
+                    a.home = None  # back from making way
                 a.phase, a.flight, a.goal = "hover", None, None
         return done
+
+    def final_frame(self) -> None:
+        """Logs the last state (the regular frames may stop just short of it)."""
+        if not self.frames or self.frames[-1]["t"] < round(self.clock, 3):
+            self._log_frame()
 
     def _log_frame(self) -> None:
         self.frames.append({

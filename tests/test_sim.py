@@ -1,0 +1,76 @@
+import json
+
+import pytest
+
+from uvrp import Drone, Mission, Problem, generate, solve
+from uvrp.cli import main
+from uvrp.io import write_problem, write_solution
+from uvrp.sim import SimConfig, simulate
+
+
+@pytest.fixture(scope="module")
+def flown():
+    p = generate("paper", drones=3, missions=6, seed=2, min_depot_separation=0.6)
+    plan = solve(p, "lns", seed=0)
+    return p, plan, simulate(p, plan.solution, seed=0)
+
+
+def test_short_simulation_delivers_everything_safely(flown):
+    p, plan, result = flown
+    r = result.report
+    assert r.delivered == p.num_missions and not r.deadlock
+    assert r.collisions == 0 and r.min_separation_m >= SimConfig().safety_m
+    # Take-off, landing and formations only add: the swarm cannot beat the ideal timeline by
+    # more than its formation shortcuts (slots 0.15 m nearer than the pickup).
+    assert r.actual_time_s >= r.predicted_time_s - 0.3 * 2 * p.num_missions
+    assert r.actual_distance_m > 0.9 * r.predicted_distance_m
+
+
+def test_log_has_frames_groups_events_and_paths(flown):
+    p, plan, result = flown
+    log = json.loads(json.dumps(result.log))  # plain JSON
+    assert log["format"] == "uvrp-simlog/1"
+    frames = log["frames"]
+    assert len(frames) > 10 and all(len(f["positions"]) == p.num_drones for f in frames)
+    kinds = [e["kind"] for e in log["events"]]
+    assert kinds.count("pickup") == p.num_missions and kinds.count("drop") >= p.num_missions
+    carried = {g for f in frames for g in f["groups"] if g is not None}
+    assert carried <= set(range(p.num_missions)) and carried
+    assert log["paths"] and all(len(x["points"]) >= 2 for x in log["paths"])
+    # Drones end at their depots, on the ground.
+    for k, d in enumerate(p.drones):
+        x, y, z = frames[-1]["positions"][k]
+        assert (x, y) == pytest.approx(d.depot, abs=1e-3) and z < 0.1
+
+
+def test_two_drones_crossing_head_on_keep_their_distance():
+    # Each drone's payload lies at the other's depot: their paths cross in the middle.
+    p = Problem(drones=(Drone((0.5, 2.0)), Drone((3.5, 2.0))),
+                missions=(Mission((3.2, 2.0), (3.2, 3.0), 1.0), Mission((0.8, 2.0), (0.8, 1.0), 1.0)),
+                speed=0.5)
+    from uvrp import Solution
+
+    r = simulate(p, Solution((0, 1), ((0,), (1,))), seed=0).report
+    assert r.collisions == 0 and r.min_separation_m >= SimConfig().safety_m and r.delivered == 2
+    assert not r.deadlock
+
+
+def test_cli_simulate_writes_the_log(tmp_path, capsys):
+    p = generate("paper", drones=2, missions=3, seed=5, min_depot_separation=0.6)
+    plan = solve(p, "lns", seed=0)
+    write_problem(tmp_path / "p.json", p)
+    write_solution(tmp_path / "s.json", plan.solution, plan.objective)
+    assert main(["simulate", str(tmp_path / "p.json"), str(tmp_path / "s.json"), "-q"]) == 0
+    assert "payloads delivered: 3/3" in capsys.readouterr().out
+    assert json.loads((tmp_path / "s.simlog.json").read_text())["format"] == "uvrp-simlog/1"
+    assert main(["simulate", str(tmp_path / "p.json"), str(tmp_path / "s.json"), "--log", str(tmp_path / "p.json")]) == 2
+
+
+def test_sim_vs_predicted_small_run(tmp_path):
+    from uvrp.experiments import sim_vs_predicted
+    from uvrp.experiments.runners import SerialRunner
+
+    result = sim_vs_predicted.run(2, [(2, 3)], solver="lns", runner=SerialRunner())
+    assert len(result.rows) == 2 and all(r["delivered"] == 3 for r in result.rows)
+    paths = result.write(tmp_path)
+    assert "| 2, 3 |" in (tmp_path / "sim-vs-predicted.md").read_text() and len(paths) == 3
