@@ -96,6 +96,7 @@ def simulate(problem: Problem, solution: Solution, config: SimConfig = SimConfig
     try:
         bound = 100 * (problem.num_missions * (problem.num_drones + 3) + problem.num_drones) + 100
         scheduler = execute(problem, solution, backend, max_events=bound)
+        backend.settle()
         events = scheduler.events
     except Deadlock as e:
         reason, events = str(e), []

@@ -582,6 +582,11 @@ class SimBackend:
                 a.phase, a.flight, a.goal = "hover", None, None
         return done
 
+    def settle(self) -> None:
+        """After the last flight: let every drone that is still landing touch down."""
+        while any(a.phase == "land" for a in self.agents.values()):
+            self._tick()
+
     def final_frame(self) -> None:
         """Logs the last state (the regular frames may stop just short of it)."""
         if not self.frames or self.frames[-1]["t"] < round(self.clock, 3):
