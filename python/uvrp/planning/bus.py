@@ -17,6 +17,9 @@ class GroupState:
     velocity: Point
     radius: float
     stamp: float
+    members: tuple[Point, ...] = ()
+    """Where each drone of the group is (empty: just `position`)."""
+    altitude: float = 0.0
 
     @property
     def speed(self) -> float:

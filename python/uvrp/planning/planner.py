@@ -42,12 +42,11 @@ def _load_ompl():
 
 
 def seed_ompl(seed: int) -> None:
-    """OMPL's random generator is process-wide and can be seeded once, before its first use."""
+    """Seeds OMPL's process-wide generator of random seeds. OMPL warns (silenced here) when
+    that happens after its first use, but every planner made afterwards draws from the new seed,
+    so runs that plan in the same order plan the same paths."""
     _, _, ou = _load_ompl()
-    try:
-        ou.RNG.setSeed(int(seed) % (2**31 - 1) + 1)
-    except Exception:  # already seeded in this process
-        pass
+    ou.RNG.setSeed(int(seed) % (2**31 - 1) + 1)
 
 
 @dataclass(frozen=True)
@@ -62,10 +61,12 @@ class GroupPlanner:
     """Plans for one group; `submit` runs `plan` on the group's thread."""
 
     def __init__(self, key: str, bounds: tuple[float, float, float, float], time_budget_s: float = 0.05,
-                 resolution_m: float = 0.02) -> None:
+                 resolution_m: float = 0.02, check_budget: int = 20000) -> None:
         self.key = key
         self.bounds = bounds
         self.time_budget_s = time_budget_s
+        self.check_budget = check_budget
+        """OMPL stops after this many state checks (reproducible), or after 4 x the time budget."""
         self.resolution_m = resolution_m
         self._thread = ThreadPoolExecutor(max_workers=1, thread_name_prefix=f"planner-{key}")
 
@@ -145,7 +146,10 @@ class GroupPlanner:
         space.setBounds(b)
         ss = og.SimpleSetup(space)
 
+        checks = [0]
+
         def valid(state) -> bool:
+            checks[0] += 1
             return clear_of((state.getX(), state.getY()), shadows, radius)
 
         ss.setStateValidityChecker(valid)
@@ -160,10 +164,13 @@ class GroupPlanner:
         planner = og.InformedRRTstar(si)
         planner.setRange(0.5)  # short extensions: fewer Python validity checks per motion
         ss.setPlanner(planner)
-        solved = ss.solve(self.time_budget_s)
+        deadline = time.perf_counter() + 4 * self.time_budget_s
+        stop = ob.PlannerTerminationCondition(
+            lambda: checks[0] >= self.check_budget or time.perf_counter() > deadline)
+        solved = ss.solve(stop)
         if not solved or not ss.haveExactSolutionPath():
             return None
-        ss.simplifySolution(self.time_budget_s / 2)
+        ss.simplifySolution(self.time_budget_s / 4)
         path = ss.getSolutionPath()
         points = [(path.getState(j).getX(), path.getState(j).getY()) for j in range(path.getStateCount())]
         points[0], points[-1] = start, goal

@@ -17,11 +17,15 @@ Two layers keep the swarm safe and moving:
   priority (then it waits for it to pass). Priority: groups carrying a payload first, then
   drones flying to a pickup by the plan's order, then drones flying home, ties by name; a strict
   order, so two agents never wait for each other. A goal is blocked only by an agent standing
-  at its own goal. A watchdog stops the run if nothing has moved or finished for `watchdog_s`.
+  at its own goal, which then steps aside for a while ("make way"). A single drone held for
+  `climb_after_s` by one with priority climbs `passing_layer_m` into a passing layer, flies
+  over, and comes down at its goal; groups carrying a payload stay at the flight altitude. A
+  watchdog stops the run if nothing has moved or finished for `watchdog_s`.
 """
 
 from __future__ import annotations
 
+import itertools
 import math
 from collections.abc import Callable
 from dataclasses import dataclass, field
@@ -58,6 +62,9 @@ class SimConfig:
     watchdog_s: float = 30.0
     log_rate_hz: float = 10.0
     altitude_m: float = crazyflie.ALTITUDE_M
+    passing_layer_m: float = 0.35
+    """How far above the flight altitude a held drone climbs to pass (see `climb_after_s`)."""
+    climb_after_s: float = 1.0
     safety_m: float = crazyflie.SAFETY_DISTANCE_M
     formation_m: float = crazyflie.FORMATION_RADIUS_M
     max_time_s: float | None = None
@@ -89,6 +96,8 @@ class Agent:
     """Where an evading agent goes back to."""
     resume: Point | None = None
     """The goal a flying agent returns to after stepping aside."""
+    layer: int = 0
+    """0 at the flight altitude; 1 in the passing layer above it."""
     segment_start: Point | None = None
     """Where the current path segment began (to tell when the agent strays from it)."""
     siblings: tuple[str, ...] = ()
@@ -210,28 +219,31 @@ class SimBackend:
         return self.agents[key]
 
     def _slot(self, f: Flight) -> Point:
-        """The drone's place around the pickup. The first member to set off fixes the
-        formation's orientation to face it; each later one takes the free place that faces it
-        best, so members rarely cross each other's way in."""
+        """The drone's place around the pickup. When the first member sets off, every member
+        gets its place: the formation's turn and the order of places that make the members'
+        way there shortest from where they are, so members rarely cross each other's way in
+        (a group that flies on together keeps its shape)."""
         i, k = f.mission, f.drones[0]
-        c = len(self.s.drones[i])
+        group = self.s.drones[i]
+        c = len(group)
         x, y = self.p.missions[i].pickup
         if c == 1:
             return (x, y)
-        px, py = self._xy(k)
-        facing = math.atan2(py - y, px - x)
-        taken = self.slots.setdefault(i, {})
-        if not taken:
-            self.slot_angle[i] = facing
-        free = [j for j in range(c) if j not in taken.values()]
-
-        def turn(j: int) -> float:
-            d = (self.slot_angle[i] + 2 * math.pi * j / c - facing) % (2 * math.pi)
-            return min(d, 2 * math.pi - d)
-
-        j = min(free, key=lambda j: (turn(j), j))
-        taken[k] = j
-        angle = self.slot_angle[i] + 2 * math.pi * j / c
+        if i not in self.slots:
+            r = self.cfg.formation_m
+            where = {m: self._xy(m) for m in group}
+            best = None
+            for turn in range(72):
+                base = 2 * math.pi * turn / 72
+                places = [(x + r * math.cos(base + 2 * math.pi * j / c), y + r * math.sin(base + 2 * math.pi * j / c))
+                          for j in range(c)]
+                for order in itertools.permutations(range(c)):
+                    cost = sum(math.dist(where[m], places[j]) for m, j in zip(group, order))
+                    if best is None or cost < best[0] - 1e-12:
+                        best = (cost, base, order)
+            _, self.slot_angle[i], order = best
+            self.slots[i] = dict(zip(group, order))
+        angle = self.slot_angle[i] + 2 * math.pi * self.slots[i][k] / c
         r = self.cfg.formation_m
         return (x + r * math.cos(angle), y + r * math.sin(angle))
 
@@ -268,7 +280,11 @@ class SimBackend:
     def _announce(self, a: Agent) -> None:
         """A new agent tells the bus where it is straight away (it reaches the others after
         the bus latency, and the agent plans only after that)."""
-        self.bus.publish(GroupState(a.key, a.centre, a.velocity, a.radius, self.clock))
+        self.bus.publish(self._state(a))
+
+    def _state(self, a: Agent) -> GroupState:
+        members = tuple((a.centre[0] + ox, a.centre[1] + oy) for ox, oy in a.offsets)
+        return GroupState(a.key, a.centre, a.velocity, a.radius, self.clock, members, self.z[a.drones[0]])
 
     def _separation(self, a: Agent, o: GroupState) -> float:
         """Centre distance a plan keeps from `o`: the safety requirement plus the margin; drones
@@ -280,10 +296,11 @@ class SimBackend:
         return self._required(a, o) + extra
 
     def _buffer(self) -> float:
-        """What the safety layer adds to the required distance: how far another agent can have
-        moved since its last message arrived (a control period plus the bus latency) and will
-        move during this step (plans keep more, so the safety layer rarely stops a planned path)."""
-        return self.p.speed * (2 * self.cfg.dt + self.cfg.latency_s) + 0.005
+        """What the safety layer adds to the required distance: how far another agent can stray
+        from its predicted position by turning or stopping since its last message (a control
+        period plus the bus latency, both ways). Plans keep more, so the safety layer rarely
+        stops a planned path."""
+        return 2 * self.p.speed * (self.cfg.dt + self.cfg.latency_s) + 0.005
 
     def _priority(self, a: Agent) -> tuple:
         if a.key.startswith("m"):
@@ -298,7 +315,7 @@ class SimBackend:
         cfg = self.cfg
         for a in self.agents.values():
             if a.phase not in ("landed",):
-                self.bus.publish(GroupState(a.key, a.centre, a.velocity, a.radius, self.clock))
+                self.bus.publish(self._state(a))
         if self.clock + 1e-9 >= self._next_check:
             self._next_check += cfg.check_every_s
             self._check_progress()
@@ -335,8 +352,14 @@ class SimBackend:
             if a.held_since is None or self.clock - a.held_since < cfg.replan_after_s - 1e-9:
                 continue
             other = self.agents.get(a.held_by)
-            if other is not None and other.held_by == a.key and other.held_since is not None \
-                    and self._priority(a) > self._priority(other):
+            mutual = other is not None and other.held_by == a.key and other.held_since is not None
+            outranked = other is not None and self._priority(other) < self._priority(a)
+            if len(a.drones) == 1 and a.layer == 0 and (mutual or outranked) \
+                    and self.clock - a.held_since >= cfg.climb_after_s - 1e-9:
+                a.phase, a.path = "climb", []
+                self.events.append({"t": round(self.clock, 3), "kind": "climb", "agent": a.key, "over": other.key})
+                continue
+            if mutual and outranked:
                 self._step_aside(a, other)
                 continue
             moving_with_priority = (other is not None and other.phase in ("fly", "takeoff", "land")
@@ -352,7 +375,7 @@ class SimBackend:
         for key in a.siblings:
             b = self.agents.get(key)
             if key not in keys and b is not None:
-                heard.append(GroupState(key, b.centre, b.velocity, b.radius, self.clock))
+                heard.append(self._state(b))
         return heard
 
     def _step_aside(self, a: Agent, other: Agent) -> None:
@@ -459,13 +482,24 @@ class SimBackend:
         for a in todo:
             clearance = a.radius + self.cfg.margin_m
             shadows = []
+            z = self.z[a.drones[0]]
             for o in self._known(a):
+                if abs(o.altitude - z) > self.cfg.passing_layer_m / 2:
+                    # Another layer is no obstacle, except a drone standing on our goal below:
+                    # we must come down there.
+                    if not (o.key in settled and a.goal is not None
+                            and math.dist(o.position, a.goal) < self._separation(a, o)):
+                        continue
                 sh = shadow(o, self.cfg.horizon_s)
                 # keep `separation` between centres: shadow radius + clearance
                 shadows.append(Shadow(sh.key, sh.a, sh.b, self._separation(a, o) - clearance))
-            futures.append((a, self._planner(a.key).submit(a.centre, a.goal, shadows, clearance, settled)))
-        for a, fut in futures:  # gathered in a fixed order: the run does not depend on thread timing
-            r = fut.result()
+            # Each plan runs on its group's own thread, one after another in a fixed order, so
+            # OMPL draws its random numbers in the same order every run.
+            job = self._planner(a.key).submit(a.centre, a.goal, shadows, clearance, settled)
+            job.result()
+            futures.append((a, job.result))
+        for a, fut in futures:
+            r = fut()
             self.plans += 1
             self.ompl_plans += r.used_ompl
             self.planning_time += r.planning_time_s
@@ -487,13 +521,30 @@ class SimBackend:
         r = crazyflie.RADIUS_M
         return (a.radius - r) + (o.radius - r) + self.cfg.safety_m
 
-    def _safe(self, a: Agent, target: Point, others: list[GroupState]) -> str | None:
-        """None if stepping to `target` is safe, else the key of the agent in the way."""
-        buffer = self._buffer()
+    def _airborne_others(self, a: Agent) -> list[GroupState]:
+        return [o for o in self._known(a) if self.agents.get(o.key) is None or self.agents[o.key].phase != "landed"]
+
+    def _safe(self, a: Agent, target: Point, others: list[GroupState], dz: float = 0.0) -> str | None:
+        """None if stepping to `target` is safe, else the key of the agent in the way. Drone by
+        drone: each member of `a` against each member of another agent, the latter where its
+        last message, carried forward at its velocity, puts it now and after this step; the
+        buffer covers its turning or stopping meanwhile. Moving so that the closest pair gets
+        no closer is always allowed."""
+        need = self.cfg.safety_m + self._buffer()
+        dt = self.cfg.dt
+        mine_now = [(a.centre[0] + ox, a.centre[1] + oy) for ox, oy in a.offsets]
+        mine_next = [(target[0] + ox, target[1] + oy) for ox, oy in a.offsets]
+        z = self.z[a.drones[0]]
         for o in others:
-            need = self._required(a, o) + buffer
-            now = math.dist(a.centre, o.position)
-            after = math.dist(target, o.position)
+            age = max(0.0, self.clock - o.stamp)
+            (vx, vy), theirs = o.velocity, (o.members or (o.position,))
+            h_now, h_next = z - o.altitude, z + dz - o.altitude
+            now = min(math.sqrt((p[0] - q[0] - vx * age) ** 2 + (p[1] - q[1] - vy * age) ** 2 + h_now ** 2)
+                      for p in mine_now for q in theirs)
+            if now > need + 2 * self.p.speed * dt + abs(dz) + 1e-9:
+                continue  # too far to matter this step
+            after = min(math.sqrt((p[0] - q[0] - vx * (age + dt)) ** 2 + (p[1] - q[1] - vy * (age + dt)) ** 2
+                                  + h_next ** 2) for p in mine_next for q in theirs)
             if after < need and after < now:
                 return o.key
         return None
@@ -513,15 +564,25 @@ class SimBackend:
                 if self.z[k] + vz * cfg.dt <= crazyflie.RADIUS_M + 1e-9:
                     a.phase = "landed"
                     self.bus.leave(a.key)
+            elif a.phase in ("climb", "descend"):
+                k = a.drones[0]
+                up = a.phase == "climb"
+                level = cfg.altitude_m + (cfg.passing_layer_m if up else 0.0)
+                dz = max(-v * cfg.dt, min(v * cfg.dt, level - self.z[k]))
+                if self._safe(a, a.centre, self._airborne_others(a), dz) is None:
+                    vz = dz / cfg.dt
+                    if abs(self.z[k] + dz - level) < 1e-9:
+                        a.phase, a.layer = "fly", 1 if up else 0
+                        a.needs_plan = up  # a descent ends at the goal: `_arrivals` takes over
             elif a.phase == "fly" and a.path and not a.blocked:
                 target = self._along(a, v * cfg.dt)
-                others = [o for o in self._known(a)
-                          if self.agents.get(o.key) is None or self.agents[o.key].phase != "landed"]
-                blocker = self._safe(a, target, others)
+                blocker = self._safe(a, target, self._airborne_others(a))
                 if blocker is None:
                     self._consume(a, v * cfg.dt)
                     vx, vy = (target[0] - a.centre[0]) / cfg.dt, (target[1] - a.centre[1]) / cfg.dt
                     a.held_since = a.held_by = None
+                    if a.layer == 1 and not a.path and a.goal is not None:
+                        a.phase = "descend"
                 else:
                     if a.held_since is None:
                         a.held_since = self.clock
@@ -570,7 +631,7 @@ class SimBackend:
     def _arrivals(self) -> list[int]:
         done = []
         for a in sorted(self.agents.values(), key=lambda a: a.key):
-            if a.phase == "fly" and not a.path and not a.needs_plan and not a.blocked \
+            if a.phase == "fly" and a.layer == 0 and not a.path and not a.needs_plan and not a.blocked \
                     and a.goal is not None and math.dist(a.centre, a.goal) < 1e-5:
                 if a.resume is not None:  # stepped aside: now on to the real goal
                     a.goal, a.resume, a.needs_plan = a.resume, None, True
