@@ -404,33 +404,57 @@ class SimBackend:
         self.events.append({"t": round(self.clock, 3), "kind": "step-aside", "agent": a.key, "for": other.key})
 
     def _make_way(self) -> None:
-        """An agent standing where another must go (a waiting drone on a delivery point, say)
-        steps aside after `replan_after_s`, and goes back once the other has come and gone."""
+        """An agent standing still in another's way (a drone waiting at a pickup right on a
+        delivery point, or on the only way there) steps aside after `replan_after_s`, and goes
+        back once the other has passed."""
+        cfg = self.cfg
         for a in sorted(self.agents.values(), key=lambda a: a.key):
-            if a.phase == "fly" and a.blocked and a.goal is not None and a.blocked_since is not None \
-                    and self.clock - a.blocked_since >= self.cfg.replan_after_s:
-                for b in sorted(self.agents.values(), key=lambda b: b.key):
-                    if b is a or b.phase != "hover" or b.flight is not None or b.evading_for is not None:
-                        continue
-                    need = self._separation(a, GroupState(b.key, b.centre, (0.0, 0.0), b.radius, self.clock))
-                    d = math.dist(b.centre, a.goal)
-                    if d >= need:
-                        continue
-                    ux, uy = ((b.centre[0] - a.goal[0]) / d, (b.centre[1] - a.goal[1]) / d) if d > 1e-9 else (0.0, 1.0)
-                    away = need + 0.1
-                    b.home, b.evading_for = b.centre, a.key
-                    b.goal = (a.goal[0] + ux * away, a.goal[1] + uy * away)
-                    b.phase, b.needs_plan, b.path = "fly", True, []
-                    self.events.append({"t": round(self.clock, 3), "kind": "make-way", "agent": b.key, "for": a.key})
+            if a.phase != "fly" or a.goal is None:
+                continue
+            if a.blocked and a.blocked_since is not None and self.clock - a.blocked_since >= cfg.replan_after_s:
+                stuck = [(b, a.goal) for b in self._settled_near(a, a.goal)]
+            elif a.held_since is not None and self.clock - a.held_since >= cfg.replan_after_s and a.held_by:
+                b = self.agents.get(a.held_by)
+                stuck = [(b, self._nearest_on_path(a, b.centre))] if b is not None and self._is_settled(b) else []
+            else:
+                continue
+            for b, spot in stuck:
+                need = self._separation(a, self._state(b))
+                d = math.dist(b.centre, spot)
+                ux, uy = ((b.centre[0] - spot[0]) / d, (b.centre[1] - spot[1]) / d) if d > 1e-9 else (0.0, 1.0)
+                b.home, b.evading_for = b.centre, a.key
+                b.goal = (spot[0] + ux * (need + 0.1), spot[1] + uy * (need + 0.1))
+                b.phase, b.needs_plan, b.path = "fly", True, []
+                self.events.append({"t": round(self.clock, 3), "kind": "make-way", "agent": b.key, "for": a.key})
         for b in sorted(self.agents.values(), key=lambda b: b.key):
             if b.evading_for is None or b.phase != "hover" or b.goal is not None:
                 continue
             other = self.agents.get(b.evading_for)
-            gone = other is None or other.phase != "fly" and other.flight is None and \
-                math.dist(other.centre, b.home) > self._separation(b, GroupState(other.key, other.centre, (0.0, 0.0),
-                                                                               other.radius, self.clock))
-            if gone or (other is not None and other.goal is None and other.flight is None and other.phase != "hover"):
+            if other is None or other.phase == "landed" or self._clear_of_way(other, b.home, self._separation(other, self._state(b))):
                 b.goal, b.evading_for, b.phase, b.needs_plan = b.home, None, "fly", True
+
+    def _is_settled(self, b: Agent) -> bool:
+        return b.phase == "hover" and b.flight is None and b.evading_for is None and b.layer == 0
+
+    def _settled_near(self, a: Agent, spot: Point) -> list[Agent]:
+        return [b for b in sorted(self.agents.values(), key=lambda b: b.key)
+                if b is not a and self._is_settled(b) and math.dist(b.centre, spot) < self._separation(a, self._state(b))]
+
+    def _nearest_on_path(self, a: Agent, q: Point) -> Point:
+        best, pos = a.centre, a.centre
+        for wp in a.path:
+            (px, py), (dx, dy) = pos, (wp[0] - pos[0], wp[1] - pos[1])
+            l2 = dx * dx + dy * dy
+            t = 0.0 if l2 == 0 else max(0.0, min(1.0, ((q[0] - px) * dx + (q[1] - py) * dy) / l2))
+            c = (px + t * dx, py + t * dy)
+            if math.dist(c, q) < math.dist(best, q):
+                best = c
+            pos = wp
+        return best
+
+    def _clear_of_way(self, a: Agent, q: Point, need: float) -> bool:
+        """`a` and what is left of its path stay at least `need` from `q`."""
+        return math.dist(a.centre, q) >= need and math.dist(self._nearest_on_path(a, q), q) >= need
 
     def _along(self, a: Agent, distance: float) -> Point:
         pos = a.centre
