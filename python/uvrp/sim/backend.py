@@ -422,7 +422,8 @@ class SimBackend:
                 need = self._separation(a, self._state(b))
                 d = math.dist(b.centre, spot)
                 ux, uy = ((b.centre[0] - spot[0]) / d, (b.centre[1] - spot[1]) / d) if d > 1e-9 else (0.0, 1.0)
-                b.home, b.evading_for = b.centre, a.key
+                b.home = b.home if b.evading_for is not None else b.centre  # already aside: keep its real place
+                b.evading_for = a.key
                 b.goal = (spot[0] + ux * (need + 0.1), spot[1] + uy * (need + 0.1))
                 b.phase, b.needs_plan, b.path = "fly", True, []
                 self.events.append({"t": round(self.clock, 3), "kind": "make-way", "agent": b.key, "for": a.key})
@@ -434,7 +435,8 @@ class SimBackend:
                 b.goal, b.evading_for, b.phase, b.needs_plan = b.home, None, "fly", True
 
     def _is_settled(self, b: Agent) -> bool:
-        return b.phase == "hover" and b.flight is None and b.evading_for is None and b.layer == 0
+        """Standing still with nothing to do until others come (it may already be stepping aside)."""
+        return b.phase == "hover" and b.flight is None and b.layer == 0
 
     def _settled_near(self, a: Agent, spot: Point) -> list[Agent]:
         return [b for b in sorted(self.agents.values(), key=lambda b: b.key)
