@@ -89,6 +89,8 @@ class Agent:
     held_since: float | None = None
     """Since when the safety layer has kept the agent from moving."""
     held_by: str | None = None
+    stuck_since: float | None = None
+    """Since when the agent has not moved along its way (held, re-planned, stepped aside...)."""
     blocked_since: float | None = None
     evading_for: str | None = None
     """The agent whose goal this one has stepped away from."""
@@ -354,8 +356,8 @@ class SimBackend:
             other = self.agents.get(a.held_by)
             mutual = other is not None and other.held_by == a.key and other.held_since is not None
             outranked = other is not None and self._priority(other) < self._priority(a)
-            if len(a.drones) == 1 and a.layer == 0 and (mutual or outranked) \
-                    and self.clock - a.held_since >= cfg.climb_after_s - 1e-9:
+            stuck = self.clock - (a.stuck_since if a.stuck_since is not None else a.held_since)
+            if len(a.drones) == 1 and a.layer == 0 and (mutual or outranked) and stuck >= cfg.climb_after_s - 1e-9:
                 a.phase, a.path = "climb", []
                 self.events.append({"t": round(self.clock, 3), "kind": "climb", "agent": a.key, "over": other.key})
                 continue
@@ -382,22 +384,34 @@ class SimBackend:
         """Two agents hold each other (each wants to pass where the other is): the one with
         lower priority, `a`, moves off the other's way (sideways to the other's path, to the
         side it already leans to), then goes on to its own goal."""
-        ahead = other.path[0] if other.path else a.centre
-        ux, uy = ahead[0] - other.centre[0], ahead[1] - other.centre[1]
-        norm = math.hypot(ux, uy)
-        if norm < 1e-9:
-            ux, uy = a.centre[0] - other.centre[0], a.centre[1] - other.centre[1]
-            norm = math.hypot(ux, uy) or 1.0
-        ux, uy = ux / norm, uy / norm
-        side = (a.centre[0] - other.centre[0]) * -uy + (a.centre[1] - other.centre[1]) * ux
-        clearance = self._separation(a, GroupState(other.key, other.centre, (0.0, 0.0), other.radius, self.clock))
+        clearance = self._separation(a, self._state(other))
         x0, y0, x1, y1 = self.bounds
-        for sign in ((1.0, -1.0) if side >= 0 else (-1.0, 1.0)):
-            q = (a.centre[0] - sign * uy * (clearance + 0.1), a.centre[1] + sign * ux * (clearance + 0.1))
-            if x0 <= q[0] <= x1 and y0 <= q[1] <= y1:
-                break
+        if len(a.drones) > 1:
+            # A group backs away along the line between the two closest drones, which then get
+            # further apart first.
+            mine = [(a.centre[0] + ox, a.centre[1] + oy) for ox, oy in a.offsets]
+            theirs = [(other.centre[0] + ox, other.centre[1] + oy) for ox, oy in other.offsets]
+            p, q0 = min(((p, q) for p in mine for q in theirs), key=lambda pq: math.dist(*pq))
+            dx, dy = p[0] - q0[0], p[1] - q0[1]
+            d = math.hypot(dx, dy) or 1.0
+            q = (a.centre[0] + dx / d * 0.3, a.centre[1] + dy / d * 0.3)
+            if not (x0 <= q[0] <= x1 and y0 <= q[1] <= y1):
+                return
         else:
-            return
+            ahead = other.path[0] if other.path else a.centre
+            ux, uy = ahead[0] - other.centre[0], ahead[1] - other.centre[1]
+            norm = math.hypot(ux, uy)
+            if norm < 1e-9:
+                ux, uy = a.centre[0] - other.centre[0], a.centre[1] - other.centre[1]
+                norm = math.hypot(ux, uy) or 1.0
+            ux, uy = ux / norm, uy / norm
+            side = (a.centre[0] - other.centre[0]) * -uy + (a.centre[1] - other.centre[1]) * ux
+            for sign in ((1.0, -1.0) if side >= 0 else (-1.0, 1.0)):
+                q = (a.centre[0] - sign * uy * (clearance + 0.1), a.centre[1] + sign * ux * (clearance + 0.1))
+                if x0 <= q[0] <= x1 and y0 <= q[1] <= y1:
+                    break
+            else:
+                return
         a.resume = a.resume if a.resume is not None else a.goal
         a.goal, a.needs_plan, a.path = q, True, []
         a.held_since = self.clock
@@ -606,13 +620,15 @@ class SimBackend:
                 if blocker is None:
                     self._consume(a, v * cfg.dt)
                     vx, vy = (target[0] - a.centre[0]) / cfg.dt, (target[1] - a.centre[1]) / cfg.dt
-                    a.held_since = a.held_by = None
+                    a.held_since = a.held_by = a.stuck_since = None
                     if a.layer == 1 and not a.path and a.goal is not None:
                         a.phase = "descend"
                 else:
                     if a.held_since is None:
                         a.held_since = self.clock
                         self.events.append({"t": round(self.clock, 3), "kind": "hold", "agent": a.key, "by": blocker})
+                    if a.stuck_since is None:
+                        a.stuck_since = self.clock
                     a.held_by = blocker
             a.velocity = (vx, vy)
             for k in a.drones:
