@@ -1,0 +1,43 @@
+"""Simulation speed: how much faster than real time the headless PyBullet simulation with path
+planning flies the (n=5, m=25) plan, on one core (issue 4 target: at least 5x).
+
+Run: .venv/bin/python benchmarks/bench_sim.py [--trials T]
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import platform
+import sys
+from statistics import fmean
+
+from uvrp import generate, solve
+from uvrp.experiments.sim_vs_predicted import DEPOT_SEPARATION_M
+from uvrp.sim import simulate
+
+
+def run(trials: int = 3) -> float:
+    if hasattr(os, "sched_setaffinity"):
+        os.sched_setaffinity(0, {sorted(os.sched_getaffinity(0))[0]})  # one core
+    factors, walls = [], []
+    for solver in ("saga", "lns"):
+        for t in range(trials):
+            p = generate("paper", 5, 25, seed=t, min_depot_separation=DEPOT_SEPARATION_M)
+            plan = solve(p, solver, seed=t, params={"threads": 1} if solver == "lns" else None)
+            r = simulate(p, plan.solution, seed=t).report
+            factors.append(r.realtime_factor)
+            walls.append(r.wall_time_s)
+            print(f"{solver} instance {t}: simulated {r.actual_time_s:.1f} s in {r.wall_time_s:.2f} s wall "
+                  f"= {r.realtime_factor:.1f}x real time ({r.plans} plans, {r.ompl_plans} with OMPL, "
+                  f"{r.planning_time_s:.2f} s planning)")
+    print(f"mean {fmean(factors):.1f}x, worst {min(factors):.1f}x faster than real time on one core (target >= 5x)")
+    print(f"machine: {platform.machine()} python {sys.version.split()[0]}")
+    print(f"command: .venv/bin/python benchmarks/bench_sim.py --trials {trials}")
+    return min(factors)
+
+
+if __name__ == "__main__":
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--trials", type=int, default=3)
+    run(ap.parse_args().trials)
