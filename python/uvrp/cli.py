@@ -14,7 +14,7 @@ from .errors import UvrpError
 from .evaluation import DEFAULT_MU, evaluate
 from .generate import PRESETS, generate
 from .io import read_problem, read_solution, write_problem, write_solution, problem_to_dict
-from .progress import SolverBar, bar
+from .progress import SimBar, SolverBar, bar
 from .solve import DEFAULT_SOLVER, SOLVERS, solve
 
 
@@ -84,11 +84,7 @@ def cmd_table2(a: argparse.Namespace) -> int:
     with bar("table2 instances", todo, a.quiet, unit="inst") as b:
         result = table2.run(a.instances, sizes, seed=a.seed, mu=a.mu, runner=ProcessRunner(a.workers),
                             on_done=lambda: b.update(1))
-    paths = result.write(a.output)
-    print(result.markdown())
-    if not a.quiet:
-        print("wrote " + ", ".join(str(p) for p in paths), file=sys.stderr)
-    return 0
+    return _report(result, a)
 
 
 def cmd_pareto(a: argparse.Namespace) -> int:
@@ -104,11 +100,7 @@ def cmd_pareto(a: argparse.Namespace) -> int:
         result = pareto.run(a.runs, mus=a.mus, solvers=solvers, drones=a.drones, missions=a.missions,
                             instance_seed=a.instance_seed, seed=a.seed, runner=ProcessRunner(a.workers),
                             on_done=lambda: b.update(1))
-    paths = result.write(a.output)
-    print(result.markdown())
-    if not a.quiet:
-        print("wrote " + ", ".join(str(p) for p in paths), file=sys.stderr)
-    return 0
+    return _report(result, a)
 
 
 def cmd_simulate(a: argparse.Namespace) -> int:
@@ -122,11 +114,7 @@ def cmd_simulate(a: argparse.Namespace) -> int:
         raise UvrpError(f"--latency-ms: must be non-negative, got {a.latency_ms}")
     cfg = SimConfig(latency_s=a.latency_ms / 1000.0, gui=a.gui)
     with bar("simulating", None, a.quiet, unit="s") as b:
-        def progress(t: float, total: float) -> None:
-            b.total = round(total, 1)
-            b.n = round(t, 1)
-            b.refresh()
-        result = simulate(problem, solution, cfg, seed=a.seed, progress=progress)
+        result = simulate(problem, solution, cfg, seed=a.seed, progress=SimBar(b))
     path = result.write_log(log)
     print(result.report.summary())
     if not a.quiet:
@@ -144,6 +132,11 @@ def cmd_sim_vs_predicted(a: argparse.Namespace) -> int:
     with bar("trials", a.trials * len(sizes), a.quiet, unit="trial") as b:
         result = svp.run(a.trials, sizes, solver=a.solver, seed=a.seed, runner=ProcessRunner(a.workers),
                          on_done=lambda: b.update(1))
+    return _report(result, a)
+
+
+def _report(result: Any, a: argparse.Namespace) -> int:
+    """Writes an experiment's files and prints its table."""
     paths = result.write(a.output)
     print(result.markdown())
     if not a.quiet:

@@ -14,7 +14,7 @@ from .evaluation import DEFAULT_MU
 from .generate import generate
 from .io import write_problem, write_solution, write_text
 from .model import Problem
-from .progress import SolverBar, bar
+from .progress import SimBar, SolverBar, bar
 from .solve import DEFAULT_SOLVER, Result, solve
 
 DEFAULT_DRONES = 5
@@ -85,10 +85,7 @@ def run(
         from .sim import simulate as fly
 
         with bar("simulating the plan", None, quiet, unit="s") as b:
-            def progress(t: float, total: float) -> None:
-                b.total, b.n = round(total, 1), round(t, 1)
-                b.refresh()
-            sim = fly(problem, best.solution, seed=seed, progress=progress)
+            sim = fly(problem, best.solution, seed=seed, progress=SimBar(b))
         files.append(sim.write_log(out / f"simulation-{DEFAULT_SOLVER}.json"))
         say(f"Simulated in PyBullet with decentralised path planning ({DEFAULT_SOLVER} plan):")
         say(sim.report.summary())

@@ -30,3 +30,15 @@ class SolverBar:
         self.bar.n = p.iteration
         self.bar.set_postfix_str(f"best J {p.best_cost:.2f}", refresh=False)
         self.bar.refresh()
+
+
+class SimBar:
+    """A `simulate(progress=...)` callback: simulated seconds against the predicted makespan."""
+
+    def __init__(self, b: tqdm) -> None:
+        self.bar = b
+
+    def __call__(self, simulated_s: float, predicted_s: float) -> None:
+        self.bar.total = round(max(predicted_s, simulated_s), 1)
+        self.bar.n = round(simulated_s, 1)
+        self.bar.refresh()
