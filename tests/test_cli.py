@@ -101,3 +101,5 @@ def test_demo(tmp_path, capsys):
     assert all(f.exists() for f in result.files)
     assert main(["demo", "-o", str(tmp_path / "cli"), "-q"]) == 0
     assert (tmp_path / "cli" / "solution-saga.json").exists()
+    names = {f.name for f in result.files}
+    assert {"routes.png", "timeline.png", "replay.html", "simulation-lns.json"} <= names

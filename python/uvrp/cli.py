@@ -135,6 +135,36 @@ def cmd_sim_vs_predicted(a: argparse.Namespace) -> int:
     return _report(result, a)
 
 
+def cmd_plot(a: argparse.Namespace) -> int:
+    from .plotting import plot_plan
+
+    problem = read_problem(a.problem)
+    solution = read_solution(a.solution, problem)
+    for path in plot_plan(problem, solution, a.output):
+        print(path)
+    return 0
+
+
+def cmd_view(a: argparse.Namespace) -> int:
+    from .io import load_json
+    from .viewer import predicted_log, write_replay
+
+    _not_an_input(a.output, *a.inputs)
+    if len(a.inputs) == 1:
+        log = load_json(a.inputs[0])
+        if not isinstance(log, dict):
+            raise UvrpError(f"{a.inputs[0]}: not a simulation log")
+        title = f"uvrp replay: {a.inputs[0].name}"
+    elif len(a.inputs) == 2:
+        problem = read_problem(a.inputs[0])
+        log = predicted_log(problem, read_solution(a.inputs[1], problem))
+        title = f"uvrp replay (predicted): {a.inputs[1].name}"
+    else:
+        raise UvrpError("view: give a simulation log, or a problem and a solution")
+    print(write_replay(log, a.output, title))
+    return 0
+
+
 def _report(result: Any, a: argparse.Namespace) -> int:
     """Writes an experiment's files and prints its table."""
     paths = result.write(a.output)
@@ -243,6 +273,17 @@ def build_parser() -> argparse.ArgumentParser:
     sm.add_argument("--gui", action="store_true", help="open PyBullet's window")
     common(sm)
     sm.set_defaults(func=cmd_simulate)
+
+    pl = sub.add_parser("plot", help="draw a plan's routes and timeline")
+    pl.add_argument("problem", type=Path)
+    pl.add_argument("solution", type=Path)
+    pl.add_argument("-o", "--output", type=Path, default=Path("plots"), help="folder for routes.png, timeline.png")
+    pl.set_defaults(func=cmd_plot)
+
+    vw = sub.add_parser("view", help="write a self-contained HTML replay of a log, or of a plan's prediction")
+    vw.add_argument("inputs", type=Path, nargs="+", metavar="LOG.json | PROBLEM SOLUTION")
+    vw.add_argument("-o", "--output", type=Path, default=Path("replay.html"))
+    vw.set_defaults(func=cmd_view)
 
     d = sub.add_parser("demo", help="generate, solve and compare on the embedded default")
     d.add_argument("-o", "--output", type=Path, default=Path("uvrp-demo"))

@@ -1,7 +1,9 @@
 """`uvrp demo`: the main job on an embedded default instance.
 
-Generates a paper-preset instance, solves it with every solver, prints a comparison and writes
-the problem, the solutions and the comparison to an output folder.
+Generates a paper-preset instance, solves it with random, saga and the default solver, prints a
+comparison with the lower bound, flies the default solver's plan in the simulator, and writes the
+problem, the solutions, the comparison, the simulation log, the routes and timeline figures and a
+browser replay to an output folder.
 """
 
 from __future__ import annotations
@@ -90,7 +92,14 @@ def run(
         say(f"Simulated in PyBullet with decentralised path planning ({DEFAULT_SOLVER} plan):")
         say(sim.report.summary())
         say("")
-    say("Files:")
+    from .plotting import plot_plan
+    from .viewer import predicted_log, write_replay
+
+    files += plot_plan(problem, best.solution, out)
+    log = sim.log if simulate else predicted_log(problem, best.solution)
+    files.append(write_replay(log, out / "replay.html", f"uvrp demo: {DEFAULT_SOLVER} plan, {drones} drones, "
+                                                        f"{missions} missions"))
+    say("Files (open replay.html in a browser):")
     for f in files:
         say(f"  {f}")
     return DemoResult(problem, results, tuple(files), table)

@@ -157,7 +157,7 @@ class Table2:
         return buf.getvalue()
 
     def write(self, directory: str | Path) -> list[Path]:
-        """Writes table2.md, table2.csv, instances.csv and table2.json; returns their paths."""
+        """Writes table2.md, table2.csv, instances.csv, table2.json and the figure table2.png."""
         from ..io import write_text
 
         d = Path(directory)
@@ -168,6 +168,9 @@ class Table2:
             write_json(d / "table2.json", {"mu": self.mu, "seed": self.seed, "solvers": list(self.solvers),
                                            "sizes": [list(s) for s in self.sizes], "rows": list(self.rows)}),
         ]
+        from ..plotting.table2 import table2_figure
+
+        paths.append(table2_figure(self, d / "table2.png"))
         return paths
 
 

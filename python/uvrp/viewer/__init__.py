@@ -1,0 +1,6 @@
+"""The browser replay: one self-contained HTML file (no network, no server) that animates a
+simulation log, or the predicted timeline of a plan, with play/pause, speed and a time slider."""
+
+from .replay import predicted_log, replay_html, write_replay
+
+__all__ = ["predicted_log", "replay_html", "write_replay"]
