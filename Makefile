@@ -5,12 +5,12 @@ VENV := .venv
 BIN := $(VENV)/bin
 RUST_SOURCES := $(shell find crates -name '*.rs' -o -name Cargo.toml) Cargo.toml
 
-.PHONY: demo test install clean
+.PHONY: demo test install clean browser
 
 demo: $(VENV)/.installed
 	$(BIN)/uvrp demo
 
-test: $(VENV)/.installed
+test: $(VENV)/.installed browser
 	$(BIN)/python -m pytest
 	cargo test --workspace --exclude uvrp-python
 
@@ -24,3 +24,9 @@ $(VENV)/.installed: pyproject.toml $(RUST_SOURCES)
 
 clean:
 	rm -rf $(VENV) target
+
+# The replay's browser test drives Debian's chromium through chromium-driver.
+browser:
+	@command -v chromium >/dev/null && command -v chromedriver >/dev/null || { \
+	  SUDO=$$( [ "$$(id -u)" = 0 ] || echo sudo ); \
+	  $$SUDO apt-get update -qq && DEBIAN_FRONTEND=noninteractive $$SUDO apt-get install -y -qq chromium chromium-driver; }
