@@ -23,7 +23,7 @@ def test_table2_small_run_is_reproducible_across_runners(tmp_path):
     md = serial.markdown()
     assert "| 4, 60 | RA |" in md and "403.60 ± 25.40" in md
     paths = serial.write(tmp_path)
-    assert {p.name for p in paths} == {"table2.md", "table2.csv", "instances.csv", "table2.json"}
+    assert {p.name for p in paths} == {"table2.md", "table2.csv", "instances.csv", "table2.json", "table2.png"}
     assert (tmp_path / "instances.csv").read_text().count("\n") == 1 + 6
 
 
