@@ -170,7 +170,9 @@ class GroupPlanner:
         solved = ss.solve(stop)
         if not solved or not ss.haveExactSolutionPath():
             return None
-        ss.simplifySolution(self.time_budget_s / 4)
+        limit = checks[0] + self.check_budget // 4
+        ss.simplifySolution(ob.PlannerTerminationCondition(
+            lambda: checks[0] >= limit or time.perf_counter() > deadline + self.time_budget_s))
         path = ss.getSolutionPath()
         points = [(path.getState(j).getX(), path.getState(j).getY()) for j in range(path.getStateCount())]
         points[0], points[-1] = start, goal
