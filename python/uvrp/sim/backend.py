@@ -19,7 +19,8 @@ Two layers keep the swarm safe and moving:
   order, so two agents never wait for each other. A goal is blocked only by an agent standing
   at its own goal, which then steps aside for a while ("make way"). A single drone held for
   `climb_after_s` by one with priority climbs `passing_layer_m` into a passing layer, flies
-  over, and comes down at its goal; groups carrying a payload stay at the flight altitude. A
+  over, and comes down at its goal; a group does so only when two groups hold each other for
+  twice that (their drones interleaved, so that no way along the ground frees them). A
   watchdog stops the run if nothing has moved or finished for `watchdog_s`.
 """
 
@@ -357,7 +358,11 @@ class SimBackend:
             mutual = other is not None and other.held_by == a.key and other.held_since is not None
             outranked = other is not None and self._priority(other) < self._priority(a)
             stuck = self.clock - (a.stuck_since if a.stuck_since is not None else a.held_since)
-            if len(a.drones) == 1 and a.layer == 0 and (mutual or outranked) and stuck >= cfg.climb_after_s - 1e-9:
+            # Single drones climb when held by one with priority; groups (heavier, slower to
+            # climb in reality) only when two hold each other and backing away has not helped.
+            single = len(a.drones) == 1
+            if a.layer == 0 and outranked and ((single and stuck >= cfg.climb_after_s - 1e-9)
+                                               or (mutual and stuck >= 2 * cfg.climb_after_s - 1e-9)):
                 a.phase, a.path = "climb", []
                 self.events.append({"t": round(self.clock, 3), "kind": "climb", "agent": a.key, "over": other.key})
                 continue
