@@ -58,7 +58,10 @@ def _scene(log: dict[str, Any]) -> dict[str, Any]:
     """What the page needs, checked: the problem's points and the log's frames, events, paths."""
     if log.get("format") != "uvrp-simlog/1":
         raise UvrpError(f"log: not a uvrp simulation log (format {log.get('format')!r})")
-    problem = problem_from_dict(log["problem"])
+    try:
+        problem = problem_from_dict(log.get("problem"))
+    except UvrpError as e:
+        raise UvrpError(f"log: problem: {e}") from None
     frames = log.get("frames") or []
     if not frames:
         raise UvrpError("log: has no frames to replay")
