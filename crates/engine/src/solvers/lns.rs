@@ -186,8 +186,11 @@ impl<'p> Chain<'p> {
         let mut fraction = 0.0;
         let mut unreported = 0;
         let mut it = 0;
+        let mut costly = false;
         while it < budget {
-            if it % CHECK_EVERY == 0 {
+            // The clock is read every few cheap moves, and after every ruin-and-recreate (which can
+            // take milliseconds on large instances), so time limits are kept closely.
+            if it % CHECK_EVERY == 0 || costly {
                 if shared.stop.load(Ordering::Relaxed) {
                     break;
                 }
@@ -224,7 +227,7 @@ impl<'p> Chain<'p> {
                 }
             }
             let temperature = t0 * (t1 / t0).powf(fraction);
-            self.iterate(temperature);
+            costly = self.iterate(temperature);
             it += 1;
             unreported += 1;
             if self.current.j < self.best.2 {
@@ -242,7 +245,8 @@ impl<'p> Chain<'p> {
         it
     }
 
-    fn iterate(&mut self, temperature: f64) {
+    /// One move; returns whether it was a costly one (ruin and recreate).
+    fn iterate(&mut self, temperature: f64) -> bool {
         let u: f64 = 1.0 - self.rng.random::<f64>(); // in (0, 1]
         let threshold = self.current.j - temperature * u.ln();
         let mut chosen = if self.rng.random_bool(self.params.ruin_rate) { Move::RuinRecreate } else { self.small_move() };
@@ -262,6 +266,7 @@ impl<'p> Chain<'p> {
             Move::RegroupWindow => self.regroup_window(threshold),
             Move::RuinRecreate => self.ruin_recreate(threshold),
         }
+        matches!(chosen, Move::RuinRecreate)
     }
 
     fn small_move(&mut self) -> Move {
