@@ -112,42 +112,42 @@ fn set_from<T: for<'a, 'py> FromPyObject<'a, 'py>>(d: &Bound<'_, PyDict>, key: &
     Ok(())
 }
 
+/// Each solver's parameters, listed once: `$parse` reads them from a dict (removing the keys it
+/// knows, so that leftovers can be reported), `$defaults` writes the defaults into one.
+macro_rules! solver_params {
+    ($ty:ty, $parse:ident, $defaults:ident, [$($field:ident),* $(,)?]) => {
+        fn $parse(d: &Bound<'_, PyDict>) -> PyResult<$ty> {
+            let mut p = <$ty>::default();
+            $(set_from(d, stringify!($field), &mut p.$field)?;)*
+            Ok(p)
+        }
+        fn $defaults(d: &Bound<'_, PyDict>) -> PyResult<()> {
+            let p = <$ty>::default();
+            $(d.set_item(stringify!($field), p.$field)?;)*
+            Ok(())
+        }
+    };
+}
+
+solver_params!(RandomParams, random_params, random_defaults, [population]);
+solver_params!(SagaParams, saga_fields, saga_defaults, [
+    ga_iterations, sa_iterations, alternations, population, children_per_pair, selection_ratio,
+    mutation_rate, reinsertion_ratio, cooling, start_temperature, sa_elite,
+]);
+solver_params!(LnsParams, lns_fields, lns_defaults, [
+    iterations, chains, threads, sync_every, start_temperature, end_temperature, ruin_size,
+    ruin_candidates, ruin_rate, regroup_window,
+]);
+
 fn saga_params(d: &Bound<'_, PyDict>) -> PyResult<SagaParams> {
-    let mut p = SagaParams::default();
-    set_from(d, "ga_iterations", &mut p.ga_iterations)?;
-    set_from(d, "sa_iterations", &mut p.sa_iterations)?;
-    set_from(d, "alternations", &mut p.alternations)?;
-    set_from(d, "population", &mut p.population)?;
-    set_from(d, "children_per_pair", &mut p.children_per_pair)?;
-    set_from(d, "selection_ratio", &mut p.selection_ratio)?;
-    set_from(d, "mutation_rate", &mut p.mutation_rate)?;
-    set_from(d, "reinsertion_ratio", &mut p.reinsertion_ratio)?;
-    set_from(d, "cooling", &mut p.cooling)?;
-    set_from(d, "start_temperature", &mut p.start_temperature)?;
-    set_from(d, "sa_elite", &mut p.sa_elite)?;
+    let p = saga_fields(d)?;
     p.validate().map_err(PyValueError::new_err)?;
     Ok(p)
 }
 
 fn lns_params(d: &Bound<'_, PyDict>) -> PyResult<LnsParams> {
-    let mut p = LnsParams::default();
-    set_from(d, "iterations", &mut p.iterations)?;
-    set_from(d, "chains", &mut p.chains)?;
-    set_from(d, "threads", &mut p.threads)?;
-    set_from(d, "sync_every", &mut p.sync_every)?;
-    set_from(d, "start_temperature", &mut p.start_temperature)?;
-    set_from(d, "end_temperature", &mut p.end_temperature)?;
-    set_from(d, "ruin_size", &mut p.ruin_size)?;
-    set_from(d, "ruin_candidates", &mut p.ruin_candidates)?;
-    set_from(d, "ruin_rate", &mut p.ruin_rate)?;
-    set_from(d, "regroup_window", &mut p.regroup_window)?;
+    let p = lns_fields(d)?;
     p.validate().map_err(PyValueError::new_err)?;
-    Ok(p)
-}
-
-fn random_params(d: &Bound<'_, PyDict>) -> PyResult<RandomParams> {
-    let mut p = RandomParams::default();
-    set_from(d, "population", &mut p.population)?;
     Ok(p)
 }
 
@@ -163,34 +163,9 @@ fn lower_bounds(py: Python<'_>, problem: &PyProblem) -> (f64, f64) {
 fn default_params<'py>(py: Python<'py>, solver: &str) -> PyResult<Bound<'py, PyDict>> {
     let d = PyDict::new(py);
     match solver {
-        "random" => d.set_item("population", RandomParams::default().population)?,
-        "saga" => {
-            let p = SagaParams::default();
-            d.set_item("ga_iterations", p.ga_iterations)?;
-            d.set_item("sa_iterations", p.sa_iterations)?;
-            d.set_item("alternations", p.alternations)?;
-            d.set_item("population", p.population)?;
-            d.set_item("children_per_pair", p.children_per_pair)?;
-            d.set_item("selection_ratio", p.selection_ratio)?;
-            d.set_item("mutation_rate", p.mutation_rate)?;
-            d.set_item("reinsertion_ratio", p.reinsertion_ratio)?;
-            d.set_item("cooling", p.cooling)?;
-            d.set_item("start_temperature", p.start_temperature)?;
-            d.set_item("sa_elite", p.sa_elite)?;
-        }
-        "lns" => {
-            let p = LnsParams::default();
-            d.set_item("iterations", p.iterations)?;
-            d.set_item("chains", p.chains)?;
-            d.set_item("threads", p.threads)?;
-            d.set_item("sync_every", p.sync_every)?;
-            d.set_item("start_temperature", p.start_temperature)?;
-            d.set_item("end_temperature", p.end_temperature)?;
-            d.set_item("ruin_size", p.ruin_size)?;
-            d.set_item("ruin_candidates", p.ruin_candidates)?;
-            d.set_item("ruin_rate", p.ruin_rate)?;
-            d.set_item("regroup_window", p.regroup_window)?;
-        }
+        "random" => random_defaults(&d)?,
+        "saga" => saga_defaults(&d)?,
+        "lns" => lns_defaults(&d)?,
         other => return Err(PyKeyError::new_err(format!("unknown solver '{other}'"))),
     }
     Ok(d)
