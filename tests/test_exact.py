@@ -36,3 +36,14 @@ def test_exact_refuses_what_it_cannot_do(line_pair):
         solve(line_pair, "exact", max_iterations=5)
     with pytest.raises(UvrpError, match="unknown parameter 'bogus'"):
         solve(line_pair, "exact", params={"bogus": 1})
+
+
+@pytest.mark.parametrize("n, m, seed", [(1, 1, 0), (2, 1, 5), (1, 2, 3), (2, 2, 7)])
+def test_exact_bound_holds_when_the_engine_bound_is_tight(n, m, seed):
+    # The engine's bounds enter the model as cuts; floored legs must not make them cut off the
+    # optimum (found by a review: 1 drone, 1 mission was "infeasible").
+    p = generate("paper", drones=n, missions=m, seed=seed)
+    best = reference.brute_force_optimum(p, 0.2)
+    r = solve(p, "exact", seed=0, params={"hint_time": 0.0})
+    assert r.optimal and r.cost == pytest.approx(best, rel=1e-9)
+    assert r.bound.cost <= best + 1e-9

@@ -74,8 +74,16 @@ def solve_exact(
     dur = [_floor(service + loaded[i] / v) for i in range(m)]
     loaded_int = sum(c[i] * _floor(loaded[i]) for i in range(m))
     # Exactly the float weights the evaluation uses, floored in exact arithmetic.
-    w_dist = math.floor(Fraction(mu) * WEIGHT_SCALE)
-    w_time = math.floor(Fraction(1.0 - mu) * WEIGHT_SCALE)
+    # Objective weights: mu in thousandths when it is one (0.2, 0.15, ...: then the model
+    # optimises exactly J), else floored, which keeps the model a relaxation.
+    if abs(mu * WEIGHT_SCALE - round(mu * WEIGHT_SCALE)) < 1e-9:
+        w_dist = round(mu * WEIGHT_SCALE)
+        w_time = WEIGHT_SCALE - w_dist
+        weight_slack = 1e-9
+    else:
+        w_dist = math.floor(Fraction(mu) * WEIGHT_SCALE)
+        w_time = math.floor(Fraction(1.0 - mu) * WEIGHT_SCALE)
+        weight_slack = 0.0
 
     # Horizon: all missions one after another, each reached by the longest possible empty leg.
     span = max([dist(a, b) for a in depots + drop for b in pick + depots] or [0.0])
@@ -141,9 +149,13 @@ def solve_exact(
                 for k in range(n):
                     model.AddBoolOr([x[k, i].Not(), x[k, j].Not(), first, second])
     total_distance = loaded_int + sum(d * lit for lit, d in distance_terms)
+    # The engine's bounds as cuts, loosened by what flooring can take off a plan in the model:
+    # under one unit per floored term (loaded legs, empty legs, returns; on a chain of missions,
+    # one leg and one duration each), so the optimum's image still satisfies them.
     bounds = lower_bound(problem, mu)
-    model.Add(makespan >= _floor(bounds.time))
-    model.Add(total_distance >= _floor(bounds.distance))
+    slots = sum(c)
+    model.Add(total_distance >= _floor(bounds.distance) - (2 * slots + n + 1))
+    model.Add(makespan >= _floor(bounds.time) - (2 * m + 2))
     model.Minimize(w_dist * total_distance + w_time * makespan)
 
     if hint is not None:
@@ -171,15 +183,19 @@ def solve_exact(
     runtime = time.perf_counter() - start_clock
     name = solver.StatusName(status)
     if status not in (cp_model.OPTIMAL, cp_model.FEASIBLE):
-        if status == cp_model.INFEASIBLE:
-            raise UvrpError("exact: the model is infeasible, which should be impossible; please report it")
+        # No plan in time (or, which should not happen, a model with none): the caller keeps
+        # its warm-start plan and the engine's bound.
         return ExactOutput(None, 0.0, False, 0, runtime, name)
     groups = [tuple(k for k in range(n) if solver.BooleanValue(x[k, i])) for i in range(m)]
     starts = [solver.Value(start[i]) for i in range(m)]
     sequences = [_follow(solver, arc[k]) for k in range(n)]
-    solution = Solution(_order(m, sequences, starts), groups)
-    bound = solver.BestObjectiveBound() / scale
-    return ExactOutput(solution, bound, status == cp_model.OPTIMAL, listener.count, runtime, name)
+    try:
+        order = _order(m, sequences, starts)
+    except UvrpError:
+        return ExactOutput(None, 0.0, False, listener.count, runtime, "CYCLIC")
+    # With mu in thousandths the weights are exact up to float rounding: give that back.
+    bound = solver.BestObjectiveBound() / scale * (1 - weight_slack)
+    return ExactOutput(Solution(order, groups), bound, status == cp_model.OPTIMAL, listener.count, runtime, name)
 
 
 def _follow(solver, lits: dict[tuple[int, int], object]) -> list[int]:

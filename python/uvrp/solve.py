@@ -169,7 +169,7 @@ def _solve_exact(
     out = solve_exact(problem, mu, seed, remaining, params, hint=hint, progress=on_solution)
     solution = out.solution if out.solution is not None else hint
     if solution is None:
-        raise UvrpError(f"exact: no plan found within {budget:g} s ({out.status})")
+        raise UvrpError(f"exact: no plan found within {budget:g} s ({out.status}); allow more time or a warm start")
     solution.check(problem)
     objective = evaluate(problem, solution, mu).objective
     if hint is not None:
