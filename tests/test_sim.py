@@ -74,3 +74,15 @@ def test_sim_vs_predicted_small_run(tmp_path):
     assert len(result.rows) == 2 and all(r["delivered"] == 3 for r in result.rows)
     paths = result.write(tmp_path)
     assert "| 2, 3 |" in (tmp_path / "sim-vs-predicted.md").read_text() and len(paths) == 3
+
+
+def test_service_times_are_flown_and_every_payload_arrives():
+    p = generate("paper", drones=3, missions=5, seed=4, min_depot_separation=0.6).replace(pickup_time=1.0,
+                                                                                          dropoff_time=0.5)
+    plan = solve(p, "lns", seed=0)
+    r = simulate(p, plan.solution, seed=0)
+    assert r.report.delivered == 5 and r.report.collisions == 0 and not r.report.deadlock
+    lifts = [e["t"] for e in r.log["events"] if e["kind"] == "lift"]
+    picks = [e["t"] for e in r.log["events"] if e["kind"] == "pickup"]
+    # A group lifts off once its pickup service time is over.
+    assert all(any(abs(lt - pt - 1.0) < 0.03 for pt in picks) for lt in lifts)

@@ -270,6 +270,9 @@ class SimBackend:
     def _split(self, key: str) -> None:
         a = self.agents.pop(key)
         self.bus.leave(key)
+        planner = self.planners.pop(key, None)
+        if planner is not None:
+            planner.close()  # the group is gone, and so is its planner's thread
         i = int(key[1:])
         x, y = a.centre
         self.world.place_payload(i, (x, y, 0.02))
@@ -428,7 +431,7 @@ class SimBackend:
         back once the other has passed."""
         cfg = self.cfg
         for a in sorted(self.agents.values(), key=lambda a: a.key):
-            if a.phase != "fly" or a.goal is None:
+            if a.phase not in ("fly", "descend") or a.goal is None:
                 continue
             if a.blocked and a.blocked_since is not None and self.clock - a.blocked_since >= cfg.replan_after_s:
                 stuck = [(b, a.goal) for b in self._settled_near(a, a.goal)]
@@ -454,8 +457,10 @@ class SimBackend:
                 b.goal, b.evading_for, b.phase, b.needs_plan = b.home, None, "fly", True
 
     def _is_settled(self, b: Agent) -> bool:
-        """Standing still with nothing to do until others come (it may already be stepping aside)."""
-        return b.phase == "hover" and b.flight is None and b.layer == 0
+        """Standing still with nothing to do until others come (it may already be stepping
+        aside); never while lifting or dropping a payload."""
+        busy = {k for _, _, f in self.holds for k in f.drones}
+        return b.phase == "hover" and b.flight is None and b.layer == 0 and not busy & set(b.drones)
 
     def _settled_near(self, a: Agent, spot: Point) -> list[Agent]:
         return [b for b in sorted(self.agents.values(), key=lambda b: b.key)
@@ -614,11 +619,19 @@ class SimBackend:
                 up = a.phase == "climb"
                 level = cfg.altitude_m + (cfg.passing_layer_m if up else 0.0)
                 dz = max(-v * cfg.dt, min(v * cfg.dt, level - self.z[k]))
-                if self._safe(a, a.centre, self._airborne_others(a), dz) is None:
+                blocker = self._safe(a, a.centre, self._airborne_others(a), dz)
+                if blocker is None:
                     vz = dz / cfg.dt
+                    a.held_since = a.held_by = None
                     if abs(self.z[k] + dz - level) < 1e-9:
                         a.phase, a.layer = "fly", 1 if up else 0
                         a.needs_plan = up  # a descent ends at the goal: `_arrivals` takes over
+                else:
+                    if a.held_since is None:
+                        a.held_since = self.clock
+                    a.held_by = blocker
+                    if up and self.clock - a.held_since >= cfg.yield_limit_s:
+                        a.phase, a.needs_plan = "fly", True  # cannot climb here: back to planning
             elif a.phase == "fly" and a.path and not a.blocked:
                 target = self._along(a, v * cfg.dt)
                 blocker = self._safe(a, target, self._airborne_others(a))

@@ -40,7 +40,8 @@ pub struct SolveOutput {
     pub cost: Cost,
     pub iterations: u64,
     pub elapsed: f64,
-    /// `(iteration, elapsed s, J)` each time the best improved.
+    /// `(iteration, elapsed s, J)` each time the best improved. (For `lns` the iteration is the
+    /// run's count at that point estimated as epoch start + chain's own count x chains.)
     pub history: Vec<(u64, f64, f64)>,
     /// True if a limit or the observer ended the run early.
     pub stopped_early: bool,
