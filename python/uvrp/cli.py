@@ -197,6 +197,12 @@ def build_parser() -> argparse.ArgumentParser:
     def common(q: argparse.ArgumentParser) -> None:
         q.add_argument("--quiet", "-q", action="store_true", help="no progress output")
 
+    def experiment_common(q: argparse.ArgumentParser, output: str) -> None:
+        q.add_argument("--seed", type=int, default=0)
+        q.add_argument("--workers", type=int, default=None, help="worker processes (default: all cores)")
+        q.add_argument("-o", "--output", type=Path, default=Path(output))
+        common(q)
+
     g = sub.add_parser("generate", help="generate a random instance")
     g.add_argument("--preset", choices=PRESETS, default="paper")
     g.add_argument("--drones", "-n", type=int, default=4)
@@ -234,11 +240,8 @@ def build_parser() -> argparse.ArgumentParser:
     t = xs.add_parser("table2", help="SAGA against random assignment (the paper's table)")
     t.add_argument("--instances", "-k", type=int, default=100)
     t.add_argument("--sizes", nargs="+", metavar="N,M", help="sizes to run (default: the paper's seven)")
-    t.add_argument("--seed", type=int, default=0)
     t.add_argument("--mu", type=float, default=DEFAULT_MU)
-    t.add_argument("--workers", type=int, default=None, help="worker processes (default: all cores)")
-    t.add_argument("-o", "--output", type=Path, default=Path("results/table2"))
-    common(t)
+    experiment_common(t, "results/table2")
     t.set_defaults(func=cmd_table2)
 
     pa = xs.add_parser("pareto", help="the paper's Pareto-frontier sweep over mu")
@@ -248,20 +251,14 @@ def build_parser() -> argparse.ArgumentParser:
     pa.add_argument("--drones", "-n", type=int, default=4)
     pa.add_argument("--missions", "-m", type=int, default=100)
     pa.add_argument("--instance-seed", type=int, default=0)
-    pa.add_argument("--seed", type=int, default=0)
-    pa.add_argument("--workers", type=int, default=None, help="worker processes (default: all cores)")
-    pa.add_argument("-o", "--output", type=Path, default=Path("results/pareto"))
-    common(pa)
+    experiment_common(pa, "results/pareto")
     pa.set_defaults(func=cmd_pareto)
 
     sv = xs.add_parser("sim-vs-predicted", help="the paper's predicted-against-simulated table")
     sv.add_argument("--trials", "-t", type=int, default=5, help="trials per size (the paper: 50)")
     sv.add_argument("--sizes", nargs="+", metavar="N,M", help="sizes (default: 3,15 4,20 5,25 5,30)")
     sv.add_argument("--solver", default="saga", help="planner of each trial (the paper: saga)")
-    sv.add_argument("--seed", type=int, default=0)
-    sv.add_argument("--workers", type=int, default=None, help="worker processes (default: all cores)")
-    sv.add_argument("-o", "--output", type=Path, default=Path("results/sim-vs-predicted"))
-    common(sv)
+    experiment_common(sv, "results/sim-vs-predicted")
     sv.set_defaults(func=cmd_sim_vs_predicted)
 
     sm = sub.add_parser("simulate", help="fly a plan in the PyBullet simulator with path planning")
