@@ -14,9 +14,10 @@ Two layers keep the swarm safe and moving:
 - **Liveness**: plans avoid the others' circles and velocity shadows (OMPL's Informed RRT*
   behind a straight-line and a one-detour shortcut). An agent held by the safety layer for
   `replan_after_s` re-plans around what holds it, unless what holds it is moving and has
-  priority (then it waits for it to pass). Priority: groups carrying a payload first, then
-  drones flying to a pickup by the plan's order, then drones flying home, ties by name; a strict
-  order, so two agents never wait for each other. A goal is blocked only by an agent standing
+  priority (then it waits for it to pass); every `lookahead_every_s` a flying agent also looks
+  `horizon_s` ahead and re-plans if it would meet one that will not give way. Priority: groups
+  carrying a payload first, then drones flying to a pickup by the plan's order, then drones
+  flying home, ties by name; a strict order, so two agents never wait for each other. A goal is blocked only by an agent standing
   at its own goal, which then steps aside for a while ("make way"). A single drone held for
   `climb_after_s` by one with priority climbs `passing_layer_m` into a passing layer, flies
   over, and comes down at its goal; a group does so only when two groups hold each other for
@@ -66,6 +67,8 @@ class SimConfig:
     passing_layer_m: float = 0.35
     """How far above the flight altitude a held drone climbs to pass (see `climb_after_s`)."""
     climb_after_s: float = 1.0
+    lookahead_every_s: float = 0.5
+    """How often a flying agent checks its path ahead for predicted collisions."""
     safety_m: float = crazyflie.SAFETY_DISTANCE_M
     formation_m: float = crazyflie.FORMATION_RADIUS_M
     max_time_s: float | None = None
@@ -101,6 +104,7 @@ class Agent:
     """The goal a flying agent returns to after stepping aside."""
     layer: int = 0
     """0 at the flight altitude; 1 in the passing layer above it."""
+    lookahead_at: float = -1e9
     segment_start: Point | None = None
     """Where the current path segment began (to tell when the agent strays from it)."""
     siblings: tuple[str, ...] = ()
@@ -355,7 +359,18 @@ class SimBackend:
             if a.blocked or (a.path and self._off_path(a) > cfg.stray_m) or (not a.path and a.goal is not None):
                 a.needs_plan = True
                 continue
-            if a.held_since is None or self.clock - a.held_since < cfg.replan_after_s - 1e-9:
+            if a.held_since is None:
+                # Look ahead: a collision predicted within the horizon with an agent that will
+                # not give way (it stands still, or has priority) calls for a new plan now,
+                # before the safety layer has to stop this one.
+                if a.path and self.clock - a.lookahead_at >= cfg.lookahead_every_s - 1e-9:
+                    a.lookahead_at = self.clock
+                    o = self._predicted_conflict(a)
+                    if o is not None:
+                        a.needs_plan = True
+                        self.events.append({"t": round(self.clock, 3), "kind": "predicted", "agent": a.key, "with": o})
+                continue
+            if self.clock - a.held_since < cfg.replan_after_s - 1e-9:
                 continue
             other = self.agents.get(a.held_by)
             mutual = other is not None and other.held_by == a.key and other.held_since is not None
@@ -387,6 +402,25 @@ class SimBackend:
             if key not in keys and b is not None:
                 heard.append(self._state(b))
         return heard
+
+    def _predicted_conflict(self, a: Agent) -> str | None:
+        """The first agent that, flying on at its velocity, comes closer than the safety
+        requirement to `a` flying on along its path within the horizon, if it is one that will
+        not give way (standing still, or with priority over `a`)."""
+        cfg, v = self.cfg, self.p.speed
+        others = [o for o in self._airborne_others(a) if abs(o.altitude - self.z[a.drones[0]]) < cfg.passing_layer_m / 2]
+        steps = int(cfg.horizon_s / 0.1)
+        for j in range(1, steps + 1):
+            tau = 0.1 * j
+            q = self._along(a, v * tau)
+            for o in others:
+                age = max(0.0, self.clock - o.stamp)
+                ox, oy = o.position[0] + o.velocity[0] * (age + tau), o.position[1] + o.velocity[1] * (age + tau)
+                if math.hypot(q[0] - ox, q[1] - oy) < self._required(a, o) + self._buffer():
+                    b = self.agents.get(o.key)
+                    if b is None or o.speed < 1e-6 or self._priority(b) < self._priority(a):
+                        return o.key
+        return None
 
     def _step_aside(self, a: Agent, other: Agent) -> None:
         """Two agents hold each other (each wants to pass where the other is): the one with
