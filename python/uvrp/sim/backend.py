@@ -67,6 +67,8 @@ class SimConfig:
     passing_layer_m: float = 0.35
     """How far above the flight altitude a held drone climbs to pass (see `climb_after_s`)."""
     climb_after_s: float = 1.0
+    escape_after_s: float = 6.0
+    """After this long without progress any agent climbs into the passing layer."""
     lookahead_every_s: float = 0.5
     """How often a flying agent checks its path ahead for predicted collisions."""
     safety_m: float = crazyflie.SAFETY_DISTANCE_M
@@ -355,6 +357,12 @@ class SimBackend:
         self._make_way()
         for a in sorted(self.agents.values(), key=lambda a: a.key):
             if a.phase != "fly":
+                continue
+            stalled = [t for t in (a.stuck_since, a.blocked_since if a.blocked else None) if t is not None]
+            if a.layer == 0 and stalled and self.clock - min(stalled) >= cfg.escape_after_s - 1e-9:
+                # Whatever holds it has not cleared for a long while: leave the crowd upwards.
+                a.phase, a.path, a.blocked, a.stuck_since, a.blocked_since = "climb", [], False, None, None
+                self.events.append({"t": round(self.clock, 3), "kind": "climb", "agent": a.key, "over": "stall"})
                 continue
             if a.blocked or (a.path and self._off_path(a) > cfg.stray_m) or (not a.path and a.goal is not None):
                 a.needs_plan = True
