@@ -672,8 +672,14 @@ class SimBackend:
                     if a.held_since is None:
                         a.held_since = self.clock
                     a.held_by = blocker
-                    if up and self.clock - a.held_since >= cfg.yield_limit_s:
-                        a.phase, a.needs_plan = "fly", True  # cannot climb here: back to planning
+                    if self.clock - a.held_since >= cfg.yield_limit_s:
+                        if up:
+                            a.phase, a.needs_plan = "fly", True  # cannot climb here: back to planning
+                        elif a.resume is not None:
+                            # cannot come down at the place it stepped aside to: go on, above
+                            # the crowd, to its real goal and come down there
+                            a.phase, a.goal, a.resume, a.needs_plan = "fly", a.resume, None, True
+                            a.held_since = None
             elif a.phase == "fly" and a.path and not a.blocked:
                 target = self._along(a, v * cfg.dt)
                 blocker = self._safe(a, target, self._airborne_others(a))
