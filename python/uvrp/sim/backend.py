@@ -139,6 +139,7 @@ class SimBackend:
         self.holds: list[tuple[float, int, Flight]] = []
         self.position_in_order = {i: j for j, i in enumerate(solution.order)}
         self.slots: dict[int, dict[int, int]] = {}
+        self.pending_carry: dict[int, Flight] = {}
         self.slot_angle: dict[int, float] = {}
         # measurements
         self.flown = [0.0] * n
@@ -167,7 +168,10 @@ class SimBackend:
 
     def fly(self, f: Flight) -> None:
         if f.kind == "carry":
-            self._form_group(f)
+            # Members that stepped away while waiting come back first; the group forms when
+            # every member is in its place (see `_form_ready_groups`).
+            self.pending_carry[f.mission] = f
+            self._form_ready_groups()
         else:
             (k,) = f.drones
             a = self._single(k)
@@ -256,6 +260,24 @@ class SimBackend:
         r = self.cfg.formation_m
         return (x + r * math.cos(angle), y + r * math.sin(angle))
 
+    def _in_place(self, k: int) -> bool:
+        a = self.agents.get(f"d{k}")
+        return (a is not None and a.phase == "hover" and a.home is None and a.evading_for is None and a.layer == 0
+                and abs(self.z[k] - self.cfg.altitude_m) < 1e-6)
+
+    def _form_ready_groups(self) -> None:
+        for i in sorted(self.pending_carry):
+            f = self.pending_carry[i]
+            for k in f.drones:  # whoever stepped aside goes back to its place now
+                a = self.agents.get(f"d{k}")
+                if a is not None and a.home is not None and (a.evading_for is not None or a.goal != a.home):
+                    a.goal, a.evading_for, a.resume, a.needs_plan, a.path = a.home, None, None, True, []
+                    if a.phase == "hover":
+                        a.phase = "fly"
+            if all(self._in_place(k) for k in f.drones):
+                del self.pending_carry[i]
+                self._form_group(f)
+
     def _form_group(self, f: Flight) -> None:
         i = f.mission
         for k in f.drones:
@@ -265,6 +287,7 @@ class SimBackend:
         centre = self.p.missions[i].pickup
         offs = [(self._xy(k)[0] - centre[0], self._xy(k)[1] - centre[1]) for k in f.drones]
         spread = max(math.hypot(*o) for o in offs)
+        assert max(self.z[k] for k in f.drones) - min(self.z[k] for k in f.drones) < 1e-6, "members at different heights"
         a = Agent(key, f.drones, offs, spread + crazyflie.RADIUS_M, centre,
                   phase="fly", flight=f, goal=f.target, needs_plan=True)
         self.agents[key] = a
@@ -328,6 +351,7 @@ class SimBackend:
         for a in self.agents.values():
             if a.phase not in ("landed",):
                 self.bus.publish(self._state(a))
+        self._form_ready_groups()
         if self.clock + 1e-9 >= self._next_check:
             self._next_check += cfg.check_every_s
             self._check_progress()
@@ -502,6 +526,7 @@ class SimBackend:
         """Standing still with nothing to do until others come (it may already be stepping
         aside); never while lifting or dropping a payload."""
         busy = {k for _, _, f in self.holds for k in f.drones}
+        busy |= {k for f in self.pending_carry.values() for k in f.drones}
         return b.phase == "hover" and b.flight is None and b.layer == 0 and not busy & set(b.drones)
 
     def _settled_near(self, a: Agent, spot: Point) -> list[Agent]:
@@ -674,7 +699,9 @@ class SimBackend:
                     a.held_by = blocker
                     if self.clock - a.held_since >= cfg.yield_limit_s:
                         if up:
-                            a.phase, a.needs_plan = "fly", True  # cannot climb here: back to planning
+                            # cannot climb here: back down to the flight altitude, then re-plan
+                            a.phase = "descend"
+                            a.held_since = None
                         elif a.resume is not None:
                             # cannot come down at the place it stepped aside to: go on, above
                             # the crowd, to its real goal and come down there
