@@ -86,3 +86,17 @@ def test_service_times_are_flown_and_every_payload_arrives():
     picks = [e["t"] for e in r.log["events"] if e["kind"] == "pickup"]
     # A group lifts off once its pickup service time is over.
     assert all(any(abs(lt - pt - 1.0) < 0.03 for pt in picks) for lt in lifts)
+
+
+@pytest.mark.parametrize("seed", [2618010926612992928, 3531884427578417659])
+def test_crowded_runs_that_once_collided_or_jammed(seed):
+    # Two (5, 25) runs from the predicted-vs-simulated experiment: one had a drone join its
+    # group from the passing layer (and collide), the other jammed on a drone that had stepped
+    # aside from its own pickup.
+    from uvrp.experiments.sim_vs_predicted import DEPOT_SEPARATION_M
+    from uvrp.experiments.table2 import derived_seed
+
+    p = generate("paper", 5, 25, derived_seed(0, 5, 25), min_depot_separation=DEPOT_SEPARATION_M)
+    plan = solve(p, "lns", seed=seed, params={"threads": 1})
+    r = simulate(p, plan.solution, seed=seed).report
+    assert r.collisions == 0 and not r.deadlock and r.delivered == 25
