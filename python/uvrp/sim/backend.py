@@ -270,7 +270,7 @@ class SimBackend:
             f = self.pending_carry[i]
             for k in f.drones:  # whoever stepped aside goes back to its place now
                 a = self.agents.get(f"d{k}")
-                if a is not None and a.home is not None and (a.evading_for is not None or a.goal != a.home):
+                if a is not None and a.home is not None and a.evading_for is not None:
                     a.goal, a.evading_for, a.resume, a.needs_plan, a.path = a.home, None, None, True, []
                     if a.phase == "hover":
                         a.phase = "fly"
@@ -706,6 +706,16 @@ class SimBackend:
                             # cannot come down at the place it stepped aside to: go on, above
                             # the crowd, to its real goal and come down there
                             a.phase, a.goal, a.resume, a.needs_plan = "fly", a.resume, None, True
+                            a.held_since = None
+                        elif blocker in self.agents:
+                            # cannot come down onto its goal: shift away from what is below,
+                            # come down there, and fly the last bit at the flight altitude
+                            b = self.agents[blocker]
+                            dx, dy = a.centre[0] - b.centre[0], a.centre[1] - b.centre[1]
+                            d = math.hypot(dx, dy) or 1.0
+                            shift = self._required(a, self._state(b)) + 2 * self._buffer()
+                            q = (a.centre[0] + dx / d * shift, a.centre[1] + dy / d * shift)
+                            a.phase, a.resume, a.goal, a.needs_plan, a.path = "fly", a.goal, q, True, []
                             a.held_since = None
             elif a.phase == "fly" and a.path and not a.blocked:
                 target = self._along(a, v * cfg.dt)
