@@ -114,12 +114,6 @@ class Agent:
     position without the bus."""
 
 
-def formation(c: int, radius: float) -> list[Point]:
-    if c == 1:
-        return [(0.0, 0.0)]
-    return [(radius * math.cos(2 * math.pi * j / c), radius * math.sin(2 * math.pi * j / c)) for j in range(c)]
-
-
 class SimBackend:
     def __init__(self, problem: Problem, solution: Solution, config: SimConfig = SimConfig()) -> None:
         self.p, self.s, self.cfg = problem, solution, config

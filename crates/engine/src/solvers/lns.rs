@@ -252,10 +252,7 @@ impl<'p> Chain<'p> {
         let mut chosen = if self.rng.random_bool(self.params.ruin_rate) { Move::RuinRecreate } else { self.small_move() };
         let m = self.current.order.len();
         if m < 2 {
-            match chosen {
-                Move::ChangeDrone => {}
-                _ => chosen = Move::ChangeDrone,
-            }
+            chosen = Move::ChangeDrone; // one mission: there is no order to change
         }
         match chosen {
             Move::Relocate => self.relocate(threshold, false),
@@ -490,7 +487,7 @@ pub fn solve(
     mu: f64,
     seed: u64,
     limits: Limits,
-    mut observer: Option<&mut Observer<'_>>,
+    observer: Option<&mut Observer<'_>>,
 ) -> SolveOutput {
     let start = Instant::now();
     let m = problem.num_missions();
@@ -540,7 +537,7 @@ pub fn solve(
     let threads = if params.threads == 0 { params.chains.min(cores) } else { params.threads.min(params.chains) };
     let mut done = 0u64;
     let per_chain = params.sync_every;
-    let mut reporter = observer.as_deref_mut().map(|observer| Reporter { observer, last: start });
+    let mut reporter = observer.map(|observer| Reporter { observer, last: start });
     loop {
         if shared.stop.load(Ordering::Relaxed) || planned.is_some_and(|p| done >= p) {
             break;
