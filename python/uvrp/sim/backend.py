@@ -65,7 +65,12 @@ class SimConfig:
     log_rate_hz: float = 10.0
     altitude_m: float = crazyflie.ALTITUDE_M
     passing_layer_m: float = 0.35
-    """How far above the flight altitude a held drone climbs to pass (see `climb_after_s`)."""
+    """How far above the flight altitude the lowest passing layer is (see `climb_after_s`)."""
+    layer_gap_m: float = 0.2
+    """Vertical distance between passing layers: each drone has its own (a group uses its
+    first member's), so drones passing above the crowd never meet each other up there."""
+    passing_layers: int = 8
+    """How many passing layers there are; drone k passes in layer k mod this."""
     climb_after_s: float = 1.0
     escape_after_s: float = 6.0
     """After this long without progress any agent climbs into the passing layer."""
@@ -434,7 +439,7 @@ class SimBackend:
         requirement to `a` flying on along its path within the horizon, if it is one that will
         not give way (standing still, or with priority over `a`)."""
         cfg, v = self.cfg, self.p.speed
-        others = [o for o in self._airborne_others(a) if abs(o.altitude - self.z[a.drones[0]]) < cfg.passing_layer_m / 2]
+        others = [o for o in self._airborne_others(a) if self._same_layer(o.altitude, self.z[a.drones[0]])]
         steps = int(cfg.horizon_s / 0.1)
         for j in range(1, steps + 1):
             tau = 0.1 * j
@@ -595,7 +600,7 @@ class SimBackend:
             shadows = []
             z = self.z[a.drones[0]]
             for o in self._known(a):
-                if abs(o.altitude - z) > self.cfg.passing_layer_m / 2:
+                if not self._same_layer(o.altitude, z):
                     # Another layer is no obstacle, except a drone standing on our goal below:
                     # we must come down there.
                     if not (o.key in settled and a.goal is not None
@@ -618,7 +623,10 @@ class SimBackend:
                 self.replans += 1
                 self.events.append({"t": round(self.clock, 3), "kind": "replan", "agent": a.key})
             a.needs_plan = False
-            if r.path is None:
+            if r.path is None and a.resume is not None:
+                # The place it meant to step aside to is taken: head for its real goal instead.
+                a.goal, a.resume, a.needs_plan = a.resume, None, True
+            elif r.path is None:
                 if not a.blocked:
                     a.blocked_since = self.clock
                 a.blocked, a.path = True, []
@@ -631,6 +639,15 @@ class SimBackend:
         """Centre distance that keeps every member of `a` and `o` the safety distance apart."""
         r = crazyflie.RADIUS_M
         return (a.radius - r) + (o.radius - r) + self.cfg.safety_m
+
+    def _passing_altitude(self, a: Agent) -> float:
+        cfg = self.cfg
+        return cfg.altitude_m + cfg.passing_layer_m + cfg.layer_gap_m * (min(a.drones) % cfg.passing_layers)
+
+    def _same_layer(self, z: float, other_z: float) -> bool:
+        """Whether two heights are in one layer (plans and look-ahead ignore other layers; the
+        safety layer does not)."""
+        return abs(z - other_z) < min(self.cfg.layer_gap_m, self.cfg.passing_layer_m) / 2
 
     def _airborne_others(self, a: Agent) -> list[GroupState]:
         return [o for o in self._known(a) if self.agents.get(o.key) is None or self.agents[o.key].phase != "landed"]
@@ -675,10 +692,11 @@ class SimBackend:
                 if self.z[k] + vz * cfg.dt <= crazyflie.RADIUS_M + 1e-9:
                     a.phase = "landed"
                     self.bus.leave(a.key)
+                    self.events.append({"t": round(self.clock + cfg.dt, 3), "kind": "landed", "drone": k})
             elif a.phase in ("climb", "descend"):
                 k = a.drones[0]
                 up = a.phase == "climb"
-                level = cfg.altitude_m + (cfg.passing_layer_m if up else 0.0)
+                level = self._passing_altitude(a) if up else cfg.altitude_m
                 dz = max(-v * cfg.dt, min(v * cfg.dt, level - self.z[k]))
                 blocker = self._safe(a, a.centre, self._airborne_others(a), dz)
                 if blocker is None:
