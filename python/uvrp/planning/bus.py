@@ -20,6 +20,8 @@ class GroupState:
     members: tuple[Point, ...] = ()
     """Where each drone of the group is (empty: just `position`)."""
     altitude: float = 0.0
+    reach: float = float("inf")
+    """How far the group still flies on its current path: its shadow ends there."""
 
     @property
     def speed(self) -> float:

@@ -31,8 +31,11 @@ class Shadow:
 
 
 def shadow(state: GroupState, horizon_s: float) -> Shadow:
+    """The circle swept for `horizon_s` at the group's velocity, or until the end of its path."""
     (x, y), (vx, vy) = state.position, state.velocity
-    return Shadow(state.key, (x, y), (x + vx * horizon_s, y + vy * horizon_s), state.radius)
+    speed = state.speed
+    t = horizon_s if speed == 0.0 else min(horizon_s, state.reach / speed)
+    return Shadow(state.key, (x, y), (x + vx * t, y + vy * t), state.radius)
 
 
 def clear_of(q: Point, shadows: Iterable[Shadow], radius: float) -> bool:

@@ -318,7 +318,8 @@ class SimBackend:
 
     def _state(self, a: Agent) -> GroupState:
         members = tuple((a.centre[0] + ox, a.centre[1] + oy) for ox, oy in a.offsets)
-        return GroupState(a.key, a.centre, a.velocity, a.radius, self.clock, members, self.z[a.drones[0]])
+        reach = sum(math.dist(p, q) for p, q in zip([a.centre, *a.path], a.path))
+        return GroupState(a.key, a.centre, a.velocity, a.radius, self.clock, members, self.z[a.drones[0]], reach)
 
     def _separation(self, a: Agent, o: GroupState) -> float:
         """Centre distance a plan keeps from `o`: the safety requirement plus the margin; drones
@@ -446,7 +447,8 @@ class SimBackend:
             q = self._along(a, v * tau)
             for o in others:
                 age = max(0.0, self.clock - o.stamp)
-                ox, oy = o.position[0] + o.velocity[0] * (age + tau), o.position[1] + o.velocity[1] * (age + tau)
+                ahead = min(age + tau, o.reach / o.speed) if o.speed > 0 else 0.0  # it stops at its goal
+                ox, oy = o.position[0] + o.velocity[0] * ahead, o.position[1] + o.velocity[1] * ahead
                 if math.hypot(q[0] - ox, q[1] - oy) < self._required(a, o) + self._buffer():
                     b = self.agents.get(o.key)
                     if b is None or o.speed < 1e-6 or self._priority(b) < self._priority(a):
