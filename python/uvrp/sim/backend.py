@@ -177,7 +177,7 @@ class SimBackend:
             a.flight, a.goal = f, self._slot(f) if f.kind == "empty" else f.target
             if a.phase in ("hover", "landed"):
                 a.phase = "takeoff" if self.z[k] < self.cfg.altitude_m - 1e-9 else "fly"
-            a.needs_plan = a.phase == "fly"
+            a.needs_plan = a.phase in ("fly", "takeoff")
 
     def hold(self, f: Flight) -> None:
         self.holds.append((self.clock + f.duration, f.id, f))
@@ -504,13 +504,21 @@ class SimBackend:
                 stuck = [(b, a.goal) for b in self._settled_near(a, a.goal)]
             elif a.held_since is not None and self.clock - a.held_since >= cfg.replan_after_s and a.held_by:
                 b = self.agents.get(a.held_by)
-                stuck = [(b, self._nearest_on_path(a, b.centre))] if b is not None and self._is_settled(b) else []
+                stuck = [(b, self._nearest_on_path(a, b.centre))] if b is not None and (
+                    self._is_settled(b) or self._is_stranded(b)) else []
             else:
                 continue
             for b, spot in stuck:
                 need = self._separation(a, self._state(b))
                 d = math.dist(b.centre, spot)
                 ux, uy = ((b.centre[0] - spot[0]) / d, (b.centre[1] - spot[1]) / d) if d > 1e-9 else (0.0, 1.0)
+                if self._is_stranded(b):
+                    # it waits for its own goal to clear: meanwhile it waits out of this one's way
+                    b.resume = b.resume if b.resume is not None else b.goal
+                    b.goal = (spot[0] + ux * (need + 0.1), spot[1] + uy * (need + 0.1))
+                    b.blocked, b.blocked_since, b.needs_plan, b.path = False, None, True, []
+                    self.events.append({"t": round(self.clock, 3), "kind": "make-way", "agent": b.key, "for": a.key})
+                    continue
                 b.home = b.home if b.evading_for is not None else b.centre  # already aside: keep its real place
                 b.evading_for = a.key
                 b.goal = (spot[0] + ux * (need + 0.1), spot[1] + uy * (need + 0.1))
@@ -529,6 +537,10 @@ class SimBackend:
         busy = {k for _, _, f in self.holds for k in f.drones}
         busy |= {k for f in self.pending_carry.values() for k in f.drones}
         return b.phase == "hover" and b.flight is None and b.layer == 0 and not busy & set(b.drones)
+
+    def _is_stranded(self, b: Agent) -> bool:
+        """Hovering on its way because its goal is taken (a plan found no way in)."""
+        return b.phase == "fly" and b.blocked and b.layer == 0 and b.held_since is None
 
     def _settled_near(self, a: Agent, spot: Point) -> list[Agent]:
         return [b for b in sorted(self.agents.values(), key=lambda b: b.key)
@@ -590,7 +602,8 @@ class SimBackend:
         return self.planners[key]
 
     def _plan_pending(self) -> None:
-        todo = sorted((a for a in self.agents.values() if a.needs_plan and a.phase == "fly"), key=lambda a: a.key)
+        todo = sorted((a for a in self.agents.values() if a.needs_plan and a.phase in ("fly", "takeoff")),
+                      key=lambda a: a.key)
         if not todo:
             return
         # Agents standing at their goal (waiting at a pickup, holding, or done) block goals;
@@ -600,7 +613,7 @@ class SimBackend:
         for a in todo:
             clearance = a.radius + self.cfg.margin_m
             shadows = []
-            z = self.z[a.drones[0]]
+            z = self.cfg.altitude_m if a.layer == 0 else self.z[a.drones[0]]  # also while taking off or landing
             for o in self._known(a):
                 if not self._same_layer(o.altitude, z):
                     # Another layer is no obstacle, except a drone standing on our goal below:
@@ -641,6 +654,14 @@ class SimBackend:
         """Centre distance that keeps every member of `a` and `o` the safety distance apart."""
         r = crazyflie.RADIUS_M
         return (a.radius - r) + (o.radius - r) + self.cfg.safety_m
+
+    def _altitude_hold(self, a: Agent) -> float:
+        """The height step that brings a lone drone at the flight altitude back to it after a
+        push (a payload hanging below a group can nudge a drone gliding home)."""
+        if len(a.drones) > 1 or a.layer != 0:
+            return 0.0
+        v_dt = self.p.speed * self.cfg.dt
+        return max(-v_dt, min(v_dt, self.cfg.altitude_m - self.z[a.drones[0]]))
 
     def _passing_altitude(self, a: Agent) -> float:
         cfg = self.cfg
@@ -684,10 +705,23 @@ class SimBackend:
         for a in sorted(self.agents.values(), key=lambda a: a.key):
             vx = vy = vz = 0.0
             if a.phase == "takeoff":
+                # Climbs at 45 degrees along its planned path (straight up until it has one),
+                # at the speed limit overall.
                 k = a.drones[0]
-                vz = min(v, (cfg.altitude_m - self.z[k]) / cfg.dt)
-                if self.z[k] + vz * cfg.dt >= cfg.altitude_m - 1e-9:
-                    a.phase, a.needs_plan = "fly", True
+                along = v * cfg.dt * math.sqrt(0.5) if a.path and not a.blocked else 0.0
+                up = math.sqrt(max(0.0, (v * cfg.dt) ** 2 - along * along))
+                dz = min(up, cfg.altitude_m - self.z[k])
+                target = self._along(a, along)
+                if along and self._safe(a, target, self._airborne_others(a), dz) is not None:
+                    # Straight up instead (never closer to anyone level with it).
+                    along, dz, target = 0.0, min(v * cfg.dt, cfg.altitude_m - self.z[k]), a.centre
+                if self._safe(a, target, self._airborne_others(a), dz) is None:
+                    if along:
+                        self._consume(a, along)
+                    vx, vy, vz = (target[0] - a.centre[0]) / cfg.dt, (target[1] - a.centre[1]) / cfg.dt, dz / cfg.dt
+                    if self.z[k] + dz >= cfg.altitude_m - 1e-9:
+                        a.phase = "fly"
+                        a.needs_plan = not a.path and not a.blocked
             elif a.phase == "land":
                 k = a.drones[0]
                 vz = -min(v, (self.z[k] - crazyflie.RADIUS_M) / cfg.dt)
@@ -732,11 +766,20 @@ class SimBackend:
                             a.phase, a.resume, a.goal, a.needs_plan, a.path = "fly", a.goal, q, True, []
                             a.held_since = None
             elif a.phase == "fly" and a.path and not a.blocked:
-                target = self._along(a, v * cfg.dt)
-                blocker = self._safe(a, target, self._airborne_others(a))
+                step, dz = v * cfg.dt, self._altitude_hold(a)
+                if a.flight is not None and a.flight.kind == "return" and a.layer == 0:
+                    # The last stretch home glides down at 45 degrees to land on the depot.
+                    k = a.drones[0]
+                    left = sum(math.dist(p, q) for p, q in zip([a.centre, *a.path], a.path))
+                    height = self.z[k] - crazyflie.RADIUS_M
+                    if 0 < left <= height + 1e-9:
+                        fall = math.hypot(left, height)
+                        step, dz = left * min(1.0, v * cfg.dt / fall), -height * min(1.0, v * cfg.dt / fall)
+                target = self._along(a, step)
+                blocker = self._safe(a, target, self._airborne_others(a), dz)
                 if blocker is None:
-                    self._consume(a, v * cfg.dt)
-                    vx, vy = (target[0] - a.centre[0]) / cfg.dt, (target[1] - a.centre[1]) / cfg.dt
+                    self._consume(a, step)
+                    vx, vy, vz = (target[0] - a.centre[0]) / cfg.dt, (target[1] - a.centre[1]) / cfg.dt, dz / cfg.dt
                     a.held_since = a.held_by = a.stuck_since = None
                     if a.layer == 1 and not a.path and a.goal is not None:
                         a.phase = "descend"
@@ -747,6 +790,8 @@ class SimBackend:
                     if a.stuck_since is None:
                         a.stuck_since = self.clock
                     a.held_by = blocker
+            if a.phase == "hover":
+                vz = self._altitude_hold(a) / cfg.dt
             a.velocity = (vx, vy)
             for k in a.drones:
                 self.world.command(k, (vx, vy, vz))
