@@ -16,6 +16,12 @@ def test_shadow_is_the_circle_swept_along_the_velocity():
     assert not clear_of((1.5, 1.15), [sh], 0.1) and clear_of((1.5, 1.25), [sh], 0.1)
 
 
+def test_shadow_ends_where_the_path_ends():
+    sh = shadow(GroupState("d0", (1.0, 1.0), (0.5, 0.0), 0.1, 0.0, reach=0.2), horizon_s=2.0)
+    assert sh.b == pytest.approx((1.2, 1.0))
+    assert shadow(GroupState("d0", (1.0, 1.0), (0.0, 0.0), 0.1, 0.0, reach=0.0), 2.0).b == (1.0, 1.0)
+
+
 def test_segment_check_finds_an_obstacle_in_the_middle():
     sh = Shadow("x", (2.0, 2.0), (2.0, 2.0), 0.2)
     assert not segment_clear_of((0.0, 2.0), (4.0, 2.0), [sh], 0.05)

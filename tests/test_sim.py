@@ -1,4 +1,5 @@
 import json
+import math
 
 import pytest
 
@@ -88,15 +89,35 @@ def test_service_times_are_flown_and_every_payload_arrives():
     assert all(any(abs(lt - pt - 1.0) < 0.03 for pt in picks) for lt in lifts)
 
 
-@pytest.mark.parametrize("seed", [2618010926612992928, 3531884427578417659])
-def test_crowded_runs_that_once_collided_or_jammed(seed):
-    # Two (5, 25) runs from the predicted-vs-simulated experiment: one had a drone join its
-    # group from the passing layer (and collide), the other jammed on a drone that had stepped
-    # aside from its own pickup.
+def test_a_lone_drone_climbs_and_glides_at_45_degrees():
+    # Depot -> pickup -> delivery -> depot, 2 m each way along a line: take-off and landing
+    # each replace 0.45 m of level flight and 0.45 m of climb by a 45-degree slope of
+    # 0.45 * sqrt(2) m; the time follows at 0.5 m/s.
+    from uvrp import Solution
+    from uvrp.sim import crazyflie
+
+    p = Problem(drones=(Drone((0.5, 1.0)),), missions=(Mission((2.5, 1.0), (3.5, 1.0), 1.0),), speed=0.5)
+    r = simulate(p, Solution((0,), ((0,),)), seed=0).report
+    h = crazyflie.ALTITUDE_M - crazyflie.RADIUS_M
+    extra = 2 * h * (math.sqrt(2) - 1)
+    assert r.predicted_distance_m == pytest.approx(6.0)
+    assert r.actual_distance_m == pytest.approx(6.0 + extra, abs=0.02)
+    assert r.actual_time_s == pytest.approx((6.0 + extra) / 0.5, abs=0.1)
+
+
+@pytest.mark.parametrize(("solver", "size", "seed"), [
+    ("lns", (5, 25), 2618010926612992928), ("lns", (5, 25), 3531884427578417659),
+    ("lns", (5, 25), 1701966186587989252), ("lns", (5, 25), 2010163693048779419),
+    ("saga", (4, 20), 4361710073044691863)])
+def test_crowded_runs_that_once_collided_or_jammed(solver, size, seed):
+    # Runs from the predicted-vs-simulated experiment: one had a drone join its group from the
+    # passing layer (and collide); the others jammed: on a drone that had stepped aside from
+    # its own pickup, under a drone coming down onto its place, on a drone nudged off the
+    # flight altitude, on a step-aside spot that was taken.
     from uvrp.experiments.sim_vs_predicted import DEPOT_SEPARATION_M
     from uvrp.experiments.table2 import derived_seed
 
-    p = generate("paper", 5, 25, derived_seed(0, 5, 25), min_depot_separation=DEPOT_SEPARATION_M)
-    plan = solve(p, "lns", seed=seed, params={"threads": 1})
+    p = generate("paper", *size, derived_seed(0, *size), min_depot_separation=DEPOT_SEPARATION_M)
+    plan = solve(p, solver, seed=seed, params={"threads": 1} if solver == "lns" else None)
     r = simulate(p, plan.solution, seed=seed).report
-    assert r.collisions == 0 and not r.deadlock and r.delivered == 25
+    assert r.collisions == 0 and not r.deadlock and r.delivered == size[1]
