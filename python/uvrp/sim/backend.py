@@ -18,11 +18,17 @@ Two layers keep the swarm safe and moving:
   `horizon_s` ahead and re-plans if it would meet one that will not give way. Priority: groups
   carrying a payload first, then drones flying to a pickup by the plan's order, then drones
   flying home, ties by name; a strict order, so two agents never wait for each other. A goal is blocked only by an agent standing
-  at its own goal, which then steps aside for a while ("make way"). A single drone held for
-  `climb_after_s` by one with priority climbs `passing_layer_m` into a passing layer, flies
-  over, and comes down at its goal; a group does so only when two groups hold each other for
-  twice that (their drones interleaved, so that no way along the ground frees them). A
-  watchdog stops the run if nothing has moved or finished for `watchdog_s`.
+  at its own goal, or hovering on its way because its own goal is taken, which then steps
+  aside for a while ("make way"). A single drone held for `climb_after_s` by one with
+  priority climbs into its own passing layer (`passing_layer_m` above the flight altitude,
+  then `layer_gap_m` apart per drone, so two drones passing above never meet up there),
+  flies over, and comes down at its goal; a group does so only when two groups hold each
+  other for twice that (their drones interleaved, so that no way along the ground frees them).
+  A watchdog stops the run if nothing has moved or finished for `watchdog_s`.
+
+Drones take off at 45 degrees along their first path and glide the last stretch home at 45
+degrees onto the depot (a Crazyflie climbs and flies at once); the speed limit holds for the
+three-dimensional velocity.
 """
 
 from __future__ import annotations
