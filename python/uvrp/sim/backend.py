@@ -120,6 +120,8 @@ class Agent:
     lookahead_at: float = -1e9
     segment_start: Point | None = None
     """Where the current path segment began (to tell when the agent strays from it)."""
+    made_way_at: float = -1e9
+    """When a stranded agent last made way (it does not do so again for a while)."""
     siblings: tuple[str, ...] = ()
     """Agents that split from the same group at the same moment: they know each other's
     position without the bus."""
@@ -519,9 +521,12 @@ class SimBackend:
                 d = math.dist(b.centre, spot)
                 ux, uy = ((b.centre[0] - spot[0]) / d, (b.centre[1] - spot[1]) / d) if d > 1e-9 else (0.0, 1.0)
                 if self._is_stranded(b):
-                    # it waits for its own goal to clear: meanwhile it waits out of this one's way
-                    b.resume = b.resume if b.resume is not None else b.goal
-                    b.goal = (spot[0] + ux * (need + 0.1), spot[1] + uy * (need + 0.1))
+                    # It waits for its own goal to clear: meanwhile it waits out of this one's
+                    # way, at the first free spot turning from straight away (not again soon).
+                    q = self._free_spot(b, spot, (ux, uy), need + 0.1)
+                    if q is None or self.clock - b.made_way_at < cfg.yield_limit_s:
+                        continue
+                    b.resume, b.goal, b.made_way_at = b.goal, q, self.clock
                     b.blocked, b.blocked_since, b.needs_plan, b.path = False, None, True, []
                     self.events.append({"t": round(self.clock, 3), "kind": "make-way", "agent": b.key, "for": a.key})
                     continue
@@ -543,6 +548,18 @@ class SimBackend:
         busy = {k for _, _, f in self.holds for k in f.drones}
         busy |= {k for f in self.pending_carry.values() for k in f.drones}
         return b.phase == "hover" and b.flight is None and b.layer == 0 and not busy & set(b.drones)
+
+    def _free_spot(self, b: Agent, spot: Point, away: Point, reach: float) -> Point | None:
+        x0, y0, x1, y1 = self.bounds
+        others = [o for o in self._known(b) if self._same_layer(o.altitude, self.cfg.altitude_m)]
+        for turn in (0, 1, -1, 2, -2, 3, -3, 4):
+            c, s_ = math.cos(turn * math.pi / 4), math.sin(turn * math.pi / 4)
+            ux, uy = away[0] * c - away[1] * s_, away[0] * s_ + away[1] * c
+            q = (spot[0] + ux * reach, spot[1] + uy * reach)
+            if x0 <= q[0] <= x1 and y0 <= q[1] <= y1 and all(
+                    math.dist(q, o.position) >= self._separation(b, o) for o in others):
+                return q
+        return None
 
     def _is_stranded(self, b: Agent) -> bool:
         """Hovering on its way because its goal is taken (a plan found no way in)."""
@@ -757,19 +774,19 @@ class SimBackend:
                             a.phase = "descend"
                             a.held_since = None
                         elif a.resume is not None:
-                            # cannot come down at the place it stepped aside to: go on, above
-                            # the crowd, to its real goal and come down there
-                            a.phase, a.goal, a.resume, a.needs_plan = "fly", a.resume, None, True
+                            # cannot come down at the place it stepped aside to: back up, go on
+                            # above the crowd to its real goal and come down there
+                            a.phase, a.goal, a.resume, a.path = "climb", a.resume, None, []
                             a.held_since = None
                         elif blocker in self.agents:
-                            # cannot come down onto its goal: shift away from what is below,
-                            # come down there, and fly the last bit at the flight altitude
+                            # cannot come down onto its goal: back up, shift away from what is
+                            # below, come down there, and fly the last bit at the flight altitude
                             b = self.agents[blocker]
                             dx, dy = a.centre[0] - b.centre[0], a.centre[1] - b.centre[1]
                             d = math.hypot(dx, dy) or 1.0
                             shift = self._required(a, self._state(b)) + 2 * self._buffer()
                             q = (a.centre[0] + dx / d * shift, a.centre[1] + dy / d * shift)
-                            a.phase, a.resume, a.goal, a.needs_plan, a.path = "fly", a.goal, q, True, []
+                            a.phase, a.resume, a.goal, a.path = "climb", a.goal, q, []
                             a.held_since = None
             elif a.phase == "fly" and a.path and not a.blocked:
                 step, dz = v * cfg.dt, self._altitude_hold(a)
