@@ -20,8 +20,8 @@ Two layers keep the swarm safe and moving:
   flying home, ties by name; a strict order, so two agents never wait for each other. A goal is blocked only by an agent standing
   at its own goal, or hovering on its way because its own goal is taken, which then steps
   aside for a while ("make way"). A single drone held for `climb_after_s` by one with
-  priority climbs into its own passing layer (`passing_layer_m` above the flight altitude,
-  then `layer_gap_m` apart per drone, so two drones passing above never meet up there),
+  priority climbs into the lowest passing layer nobody else holds (`passing_layer_m` above
+  the flight altitude, then `layer_gap_m` apart, so two agents passing above never meet),
   flies over, and comes down at its goal; a group does so only when two groups hold each
   other for twice that (their drones interleaved, so that no way along the ground frees them).
   A watchdog stops the run if nothing has moved or finished for `watchdog_s`.
@@ -73,10 +73,8 @@ class SimConfig:
     passing_layer_m: float = 0.35
     """How far above the flight altitude the lowest passing layer is (see `climb_after_s`)."""
     layer_gap_m: float = 0.2
-    """Vertical distance between passing layers: each drone has its own (a group uses its
-    first member's), so drones passing above the crowd never meet each other up there."""
-    passing_layers: int = 8
-    """How many passing layers there are; drone k passes in layer k mod this."""
+    """Vertical distance between passing layers: an agent climbing takes the lowest one nobody
+    else is using, so agents passing above the crowd never meet each other up there."""
     climb_after_s: float = 1.0
     escape_after_s: float = 6.0
     """After this long without progress any agent climbs into the passing layer."""
@@ -120,6 +118,8 @@ class Agent:
     lookahead_at: float = -1e9
     segment_start: Point | None = None
     """Where the current path segment began (to tell when the agent strays from it)."""
+    passing: int | None = None
+    """The passing layer it holds while above the flight altitude (0 is the lowest)."""
     made_way_at: float = -1e9
     """When a stranded agent last made way (it does not do so again for a while)."""
     siblings: tuple[str, ...] = ()
@@ -687,8 +687,11 @@ class SimBackend:
         return max(-v_dt, min(v_dt, self.cfg.altitude_m - self.z[a.drones[0]]))
 
     def _passing_altitude(self, a: Agent) -> float:
+        if a.passing is None:
+            taken = {b.passing for b in self.agents.values() if b is not a}
+            a.passing = next(j for j in itertools.count() if j not in taken)
         cfg = self.cfg
-        return cfg.altitude_m + cfg.passing_layer_m + cfg.layer_gap_m * (min(a.drones) % cfg.passing_layers)
+        return cfg.altitude_m + cfg.passing_layer_m + cfg.layer_gap_m * a.passing
 
     def _same_layer(self, z: float, other_z: float) -> bool:
         """Whether two heights are in one layer (plans and look-ahead ignore other layers; the
@@ -763,6 +766,8 @@ class SimBackend:
                     a.held_since = a.held_by = None
                     if abs(self.z[k] + dz - level) < 1e-9:
                         a.phase, a.layer = "fly", 1 if up else 0
+                        if not up:
+                            a.passing = None
                         a.needs_plan = up  # a descent ends at the goal: `_arrivals` takes over
                 else:
                     if a.held_since is None:
