@@ -705,8 +705,8 @@ class SimBackend:
         """None if stepping to `target` is safe, else the key of the agent in the way. Drone by
         drone: each member of `a` against each member of another agent, the latter where its
         last message, carried forward at its velocity, puts it now and after this step; the
-        buffer covers its turning or stopping meanwhile. Moving so that the closest pair gets
-        no closer is always allowed."""
+        buffer covers its turning or stopping meanwhile. Moving the closest pair apart is
+        always allowed."""
         need = self.cfg.safety_m + self._buffer()
         dt = self.cfg.dt
         mine_now = [(a.centre[0] + ox, a.centre[1] + oy) for ox, oy in a.offsets]
@@ -722,7 +722,10 @@ class SimBackend:
                 continue  # too far to matter this step
             after = min(math.sqrt((p[0] - q[0] - vx * (age + dt)) ** 2 + (p[1] - q[1] - vy * (age + dt)) ** 2
                                   + h_next ** 2) for p in mine_next for q in theirs)
-            if after < need and after < now:
+            if after < need and after < now + 1e-4:
+                # Inside the required distance a step must take it clearly away: one that only
+                # keeps the distance (two drones flying side by side) lets errors in what the
+                # other was heard to do add up.
                 return o.key
         return None
 
