@@ -741,7 +741,14 @@ class SimBackend:
                 up = math.sqrt(max(0.0, (v * cfg.dt) ** 2 - along * along))
                 dz = min(up, cfg.altitude_m - self.z[k])
                 target = self._along(a, along)
-                if along and self._safe(a, target, self._airborne_others(a), dz) is not None:
+                if cfg.altitude_m - self.z[k] < 1e-3:
+                    # Up (the altitude hold trims the rest): a last sliver of climb beside a
+                    # drone level with it takes them no further apart, so it might never be allowed.
+                    a.phase = "fly"
+                    a.needs_plan = not a.path and not a.blocked
+                    along = dz = 0.0
+                    target = a.centre
+                elif along and self._safe(a, target, self._airborne_others(a), dz) is not None:
                     # Straight up instead (never closer to anyone level with it).
                     along, dz, target = 0.0, min(v * cfg.dt, cfg.altitude_m - self.z[k]), a.centre
                 if self._safe(a, target, self._airborne_others(a), dz) is None:
