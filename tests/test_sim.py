@@ -54,6 +54,9 @@ def test_two_drones_crossing_head_on_keep_their_distance():
     r = simulate(p, Solution((0, 1), ((0,), (1,))), seed=0).report
     assert r.collisions == 0 and r.min_separation_m >= SimConfig().safety_m and r.delivered == 2
     assert not r.deadlock
+    # Flown as if each were alone (the interaction benchmark's baseline), they meet head-on.
+    alone = simulate(p, Solution((0, 1), ((0,), (1,))), SimConfig(interaction=False), seed=0).report
+    assert alone.collisions >= 1 and alone.min_separation_m < SimConfig().safety_m and alone.delivered == 2
 
 
 def test_cli_simulate_writes_the_log(tmp_path, capsys):

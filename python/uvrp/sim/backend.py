@@ -84,6 +84,9 @@ class SimConfig:
     formation_m: float = crazyflie.FORMATION_RADIUS_M
     max_time_s: float | None = None
     gui: bool = False
+    interaction: bool = True
+    """False: every agent flies as if alone (no planning around or holding for the others), to
+    measure what interaction costs against what take-off, landing and control cost."""
 
 
 @dataclass
@@ -435,6 +438,8 @@ class SimBackend:
 
     def _known(self, a: Agent) -> list[GroupState]:
         """What `a` knows of the others: the bus, plus its siblings from a split."""
+        if not self.cfg.interaction:
+            return []
         heard = self.bus.read(self.clock, exclude=a.key)
         keys = {o.key for o in heard}
         for key in a.siblings:
