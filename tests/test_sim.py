@@ -54,9 +54,10 @@ def test_two_drones_crossing_head_on_keep_their_distance():
     r = simulate(p, Solution((0, 1), ((0,), (1,))), seed=0).report
     assert r.collisions == 0 and r.min_separation_m >= SimConfig().safety_m and r.delivered == 2
     assert not r.deadlock
-    # Flown as if each were alone (the interaction benchmark's baseline), they meet head-on.
+    # Flown as if each were alone (the interaction benchmark's baseline) they fly through each other.
     alone = simulate(p, Solution((0, 1), ((0,), (1,))), SimConfig(interaction=False), seed=0).report
-    assert alone.collisions >= 1 and alone.min_separation_m < SimConfig().safety_m and alone.delivered == 2
+    assert alone.collisions >= 1 and alone.min_separation_m < 0.05
+    assert alone.delivered == 2 and not alone.deadlock
 
 
 def test_cli_simulate_writes_the_log(tmp_path, capsys):

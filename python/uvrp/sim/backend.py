@@ -135,7 +135,7 @@ class SimBackend:
         self.p, self.s, self.cfg = problem, solution, config
         n = problem.num_drones
         self.world = World([d.depot for d in problem.drones], [ms.pickup for ms in problem.missions], config.dt,
-                           config.gui)
+                           config.gui, solid=config.interaction)
         self.bus = MessageBus(config.latency_s)
         xs = [d.depot[0] for d in problem.drones] + [c for ms in problem.missions for c in (ms.pickup[0], ms.delivery[0])]
         ys = [d.depot[1] for d in problem.drones] + [c for ms in problem.missions for c in (ms.pickup[1], ms.delivery[1])]
@@ -684,8 +684,8 @@ class SimBackend:
         return (a.radius - r) + (o.radius - r) + self.cfg.safety_m
 
     def _altitude_hold(self, a: Agent) -> float:
-        """The height step that brings a lone drone at the flight altitude back to it after a
-        push (a payload hanging below a group can nudge a drone gliding home)."""
+        """The height step that brings a lone drone at the flight altitude back to it when
+        anything left it a little off (a climb or descent cut short, a nudge in the physics)."""
         if len(a.drones) > 1 or a.layer != 0:
             return 0.0
         v_dt = self.p.speed * self.cfg.dt

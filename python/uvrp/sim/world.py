@@ -30,7 +30,8 @@ def _quiet_import():
 
 class World:
     def __init__(self, depots: list[tuple[float, float]], payloads: list[tuple[float, float]], dt: float,
-                 gui: bool = False) -> None:
+                 gui: bool = False, solid: bool = True) -> None:
+        """`solid=False`: drones pass through each other (for runs that ignore each other)."""
         with _quiet_import():
             import pybullet as pb
 
@@ -50,6 +51,10 @@ class World:
             pb.changeDynamics(body, -1, linearDamping=0.0, angularDamping=0.0,
                               activationState=pb.ACTIVATION_STATE_DISABLE_SLEEPING, physicsClientId=self.client)
             self.drones.append(body)
+        if not solid:
+            for i, a in enumerate(self.drones):
+                for b in self.drones[i + 1:]:
+                    pb.setCollisionFilterPair(a, b, -1, -1, 0, physicsClientId=self.client)
         box = pb.createVisualShape(pb.GEOM_BOX, halfExtents=[0.04, 0.04, 0.02], rgbaColor=[0.9, 0.5, 0.1, 1],
                                    physicsClientId=self.client)
         # Payloads are visual only: they never collide, and follow their group kinematically.
