@@ -38,6 +38,7 @@ import math
 from collections.abc import Callable
 from dataclasses import dataclass, field
 
+from ..evaluation import evaluate
 from ..model import Problem, Solution
 from ..planning import GroupPlanner, GroupState, MessageBus, Shadow, shadow
 from ..schedule import Flight
@@ -148,6 +149,15 @@ class SimBackend:
         self.planners: dict[str, GroupPlanner] = {}
         self.holds: list[tuple[float, int, Flight]] = []
         self.position_in_order = {i: j for j, i in enumerate(solution.order)}
+        predicted = evaluate(problem, solution)
+        self.slack: dict[tuple[int | None, int], float] = {}
+        """(mission, drone) -> how long the plan has the drone wait at that pickup, rounded to
+        0.5 s; (None, drone) -> how long before the makespan it is home."""
+        for i, ms in enumerate(predicted.missions):
+            for k, t in zip(solution.drones[i], ms.arrivals_s):
+                self.slack[(i, k)] = round(2 * (ms.start_s - t)) / 2
+        for k, d in enumerate(predicted.drones):
+            self.slack[(None, k)] = round(2 * (predicted.objective.time - d.finish_s)) / 2
         self.slots: dict[int, dict[int, int]] = {}
         self.pending_carry: dict[int, Flight] = {}
         self.slot_angle: dict[int, float] = {}
@@ -349,11 +359,17 @@ class SimBackend:
         return 2 * self.p.speed * (self.cfg.dt + self.cfg.latency_s) + 0.005
 
     def _priority(self, a: Agent) -> tuple:
+        """Groups carrying a payload first, by the plan's order; then lone drones by how long
+        the plan has them wait at the end of their flight (a drone that waits anyway loses
+        nothing by giving way; one the others wait for loses it all), then by the order."""
         if a.key.startswith("m"):
-            return (0, self.position_in_order[int(a.key[1:])], a.key)
+            return (0, 0.0, self.position_in_order[int(a.key[1:])], a.key)
         if a.flight is not None and a.flight.kind == "empty":
-            return (1, self.position_in_order[a.flight.mission], a.key)
-        return (2, 0, a.key)
+            i = a.flight.mission
+            return (1, self.slack[(i, a.drones[0])], self.position_in_order[i], a.key)
+        if a.flight is not None and a.flight.kind == "return":
+            return (1, self.slack[(None, a.drones[0])], len(self.position_in_order), a.key)
+        return (2, 0.0, 0, a.key)
 
     # -- one step ------------------------------------------------------------------------------
 
