@@ -16,9 +16,10 @@ Two layers keep the swarm safe and moving:
   `replan_after_s` re-plans around what holds it, unless what holds it is moving and has
   priority (then it waits for it to pass); every `lookahead_every_s` a flying agent also looks
   `horizon_s` ahead and re-plans if it would meet one that will not give way. Priority: groups
-  carrying a payload first, then drones flying to a pickup by the plan's order, then drones
-  flying home, ties by name; a strict order, so two agents never wait for each other. A goal is blocked only by an agent standing
-  at its own goal, or hovering on its way because its own goal is taken, which then steps
+  carrying a payload first, then lone drones flying to a pickup or home by how long the plan
+  has them wait when they get there (the least first), then by the plan's order, ties by
+  name; a strict order, so two agents never wait for each other. A goal is blocked only by an
+  agent standing at its own goal, or hovering on its way because its own goal is taken, which then steps
   aside for a while ("make way"). A single drone held for `climb_after_s` by one with
   priority climbs into the lowest passing layer nobody else holds (`passing_layer_m` above
   the flight altitude, then `layer_gap_m` apart, so two agents passing above never meet),
