@@ -80,7 +80,7 @@ class SimConfig:
     climb_after_s: float = 1.0
     escape_after_s: float = 6.0
     """After this long without progress any agent climbs into the passing layer."""
-    lookahead_every_s: float = 0.5
+    lookahead_every_s: float = 0.25
     """How often a flying agent checks its path ahead for predicted collisions."""
     safety_m: float = crazyflie.SAFETY_DISTANCE_M
     formation_m: float = crazyflie.FORMATION_RADIUS_M
