@@ -340,8 +340,13 @@ class SimBackend:
 
     def _state(self, a: Agent) -> GroupState:
         members = tuple((a.centre[0] + ox, a.centre[1] + oy) for ox, oy in a.offsets)
-        reach = sum(math.dist(p, q) for p, q in zip([a.centre, *a.path], a.path))
-        return GroupState(a.key, a.centre, a.velocity, a.radius, self.clock, members, self.z[a.drones[0]], reach)
+        return GroupState(a.key, a.centre, a.velocity, a.radius, self.clock, members, self.z[a.drones[0]],
+                          self._path_left(a))
+
+    @staticmethod
+    def _path_left(a: Agent) -> float:
+        """How far the agent still flies along its path."""
+        return sum(math.dist(p, q) for p, q in zip([a.centre, *a.path], a.path))
 
     def _separation(self, a: Agent, o: GroupState) -> float:
         """Centre distance a plan keeps from `o`: the safety requirement plus the margin; drones
@@ -545,8 +550,10 @@ class SimBackend:
                 if self._is_stranded(b):
                     # It waits for its own goal to clear: meanwhile it waits out of this one's
                     # way, at the first free spot turning from straight away (not again soon).
+                    if self.clock - b.made_way_at < cfg.yield_limit_s:
+                        continue
                     q = self._free_spot(b, spot, (ux, uy), need + 0.1)
-                    if q is None or self.clock - b.made_way_at < cfg.yield_limit_s:
+                    if q is None:
                         continue
                     b.resume, b.goal, b.made_way_at = b.goal, q, self.clock
                     b.blocked, b.blocked_since, b.needs_plan, b.path = False, None, True, []
@@ -759,27 +766,25 @@ class SimBackend:
                 # Climbs at 45 degrees along its planned path (straight up until it has one),
                 # at the speed limit overall.
                 k = a.drones[0]
-                along = v * cfg.dt * math.sqrt(0.5) if a.path and not a.blocked else 0.0
-                up = math.sqrt(max(0.0, (v * cfg.dt) ** 2 - along * along))
-                dz = min(up, cfg.altitude_m - self.z[k])
-                target = self._along(a, along)
                 if cfg.altitude_m - self.z[k] < 1e-3:
                     # Up (the altitude hold trims the rest): a last sliver of climb beside a
                     # drone level with it takes them no further apart, so it might never be allowed.
-                    a.phase = "fly"
-                    a.needs_plan = not a.path and not a.blocked
-                    along = dz = 0.0
-                    target = a.centre
-                elif along and self._safe(a, target, self._airborne_others(a), dz) is not None:
-                    # Straight up instead (never closer to anyone level with it).
-                    along, dz, target = 0.0, min(v * cfg.dt, cfg.altitude_m - self.z[k]), a.centre
-                if self._safe(a, target, self._airborne_others(a), dz) is None:
-                    if along:
-                        self._consume(a, along)
-                    vx, vy, vz = (target[0] - a.centre[0]) / cfg.dt, (target[1] - a.centre[1]) / cfg.dt, dz / cfg.dt
-                    if self.z[k] + dz >= cfg.altitude_m - 1e-9:
-                        a.phase = "fly"
-                        a.needs_plan = not a.path and not a.blocked
+                    a.phase, a.needs_plan = "fly", not a.path and not a.blocked
+                else:
+                    along = v * cfg.dt * math.sqrt(0.5) if a.path and not a.blocked else 0.0
+                    up = math.sqrt(max(0.0, (v * cfg.dt) ** 2 - along * along))
+                    dz = min(up, cfg.altitude_m - self.z[k])
+                    target = self._along(a, along)
+                    others = self._airborne_others(a)
+                    if along and self._safe(a, target, others, dz) is not None:
+                        # Straight up instead (never closer to anyone level with it).
+                        along, dz, target = 0.0, min(v * cfg.dt, cfg.altitude_m - self.z[k]), a.centre
+                    if self._safe(a, target, others, dz) is None:
+                        if along:
+                            self._consume(a, along)
+                        vx, vy, vz = (target[0] - a.centre[0]) / cfg.dt, (target[1] - a.centre[1]) / cfg.dt, dz / cfg.dt
+                        if self.z[k] + dz >= cfg.altitude_m - 1e-9:
+                            a.phase, a.needs_plan = "fly", not a.path and not a.blocked
             elif a.phase == "land":
                 k = a.drones[0]
                 vz = -min(v, (self.z[k] - crazyflie.RADIUS_M) / cfg.dt)
@@ -830,7 +835,7 @@ class SimBackend:
                 if a.flight is not None and a.flight.kind == "return" and a.layer == 0:
                     # The last stretch home glides down at 45 degrees to land on the depot.
                     k = a.drones[0]
-                    left = sum(math.dist(p, q) for p, q in zip([a.centre, *a.path], a.path))
+                    left = self._path_left(a)
                     height = self.z[k] - crazyflie.RADIUS_M
                     if 0 < left <= height + 1e-9:
                         fall = math.hypot(left, height)
