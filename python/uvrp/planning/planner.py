@@ -1,6 +1,9 @@
 """One group's planner: OMPL's Informed RRT* in SE(2) at the flight altitude, run on the group's
 own thread. The straight line is tried first (most legs are free), then a detour around the one
-or two groups in the way, then OMPL with a fixed planning-time budget and its path simplifier."""
+or two groups in the way, then OMPL with a fixed planning-time budget and its path simplifier.
+Given the group's speed, the straight line and the detours are checked in time against where
+the others fly (they may pass behind a group that moves on); OMPL, which plans in space only,
+keeps clear of the whole swept shadows."""
 
 from __future__ import annotations
 
@@ -9,10 +12,13 @@ import math
 import os
 import sys
 import time
+from collections.abc import Callable
 from concurrent.futures import Future, ThreadPoolExecutor
 from dataclasses import dataclass
 
-from .geometry import Shadow, clear_of, segment_clear_of
+from dataclasses import replace
+
+from .geometry import Shadow, clear_of, path_clear_in_time, segment_clear_of
 
 Point = tuple[float, float]
 
@@ -61,8 +67,10 @@ class GroupPlanner:
     """Plans for one group; `submit` runs `plan` on the group's thread."""
 
     def __init__(self, key: str, bounds: tuple[float, float, float, float], time_budget_s: float = 0.05,
-                 resolution_m: float = 0.02, check_budget: int = 20000) -> None:
+                 resolution_m: float = 0.02, check_budget: int = 20000, speed: float | None = None) -> None:
         self.key = key
+        self.speed = speed
+        """The group's speed: straight lines and detours are then checked in time (see module)."""
         self.bounds = bounds
         self.time_budget_s = time_budget_s
         self.check_budget = check_budget
@@ -83,34 +91,44 @@ class GroupPlanner:
         `settled` (standing at their own goal; default: all) can block the goal: the others are
         passing and will have moved on."""
         clock = time.perf_counter()
-        kept = []
+        kept, timed = [], []
         for sh in shadows:
-            # A shadow that covers the start shrinks to the group's present circle (keep out of
-            # where it is, not where it is heading); a circle that still covers the start shrinks
-            # to just below it, so the plan may move away but never closer.
-            if sh.distance(start) < radius:
-                sh = Shadow(sh.key, sh.a, sh.a, sh.radius)
-                gap = sh.distance(start)
-                if gap < radius:
-                    sh = Shadow(sh.key, sh.a, sh.a, sh.radius - (radius - gap) - 1e-9)
+            now = replace(sh, b=sh.a, velocity=(0.0, 0.0), stops=True)  # the group's present circle
+            # A circle that covers the start shrinks to just below it, so the plan may move away
+            # but never closer; a shadow that covers the start shrinks to the circle (keep out of
+            # where it is, not where it is heading).
+            gap = now.distance(start)
+            if gap < radius:
+                sh = now = replace(now, radius=now.radius - (radius - gap) - 1e-9)
+            elif sh.distance(start) < radius:
+                sh = now
+            timed_sh = replace(now, velocity=sh.velocity, b=sh.b, stops=sh.stops) if gap < radius else sh
             # Near the goal only where a group is now counts, and only if it stays there.
             if sh.distance(goal) < radius:
-                sh = Shadow(sh.key, sh.a, sh.a, sh.radius)
+                sh = now
                 if sh.distance(goal) < radius:
                     if settled is None or sh.key in settled:
                         return PlanResult(None, time.perf_counter() - clock, False)
                     continue
             kept.append(sh)
+            timed.append(timed_sh)
         shadows = kept
-        if segment_clear_of(start, goal, shadows, radius, self.resolution_m):
+
+        def clear(path: list[Point]) -> bool:
+            if self.speed is None:
+                return all(segment_clear_of(p, q, shadows, radius, self.resolution_m) for p, q in zip(path, path[1:]))
+            return path_clear_in_time(path, timed, radius, self.speed, self.resolution_m)
+
+        if clear([start, goal]):
             return PlanResult([start, goal], time.perf_counter() - clock, False)
-        path = self._detour(start, goal, shadows, radius)
+        path = self._detour(start, goal, shadows, radius, clear)
         if path is not None:
             return PlanResult(path, time.perf_counter() - clock, False)
         path = self._ompl(start, goal, shadows, radius)
         return PlanResult(path, time.perf_counter() - clock, True)
 
-    def _detour(self, start: Point, goal: Point, shadows: list[Shadow], radius: float) -> list[Point] | None:
+    def _detour(self, start: Point, goal: Point, shadows: list[Shadow], radius: float,
+                clear: Callable[[list[Point]], bool]) -> list[Point] | None:
         """The shortest start -> via -> goal path with one via point just outside an obstacle
         that blocks the straight line: most conflicts are one group in the way, and this finds
         the way around it in a fraction of OMPL's time."""
@@ -129,8 +147,7 @@ class GroupPlanner:
             x0, y0, x1, y1 = self.bounds
             if not (x0 <= q[0] <= x1 and y0 <= q[1] <= y1):
                 continue
-            if segment_clear_of(start, q, shadows, radius, self.resolution_m) and \
-                    segment_clear_of(q, goal, shadows, radius, self.resolution_m):
+            if clear([start, q, goal]):
                 return [start, q, goal]
         return None
 
