@@ -89,9 +89,6 @@ class SimConfig:
     plan_in_time: bool = True
     """Check straight lines and detours against where the others fly in time, not against
     their whole swept shadows (see `uvrp.planning.planner`)."""
-    clear_the_way: bool = True
-    """A lone drone stepping aside leaves the other's whole remaining way and waits until it
-    has passed."""
     interaction: bool = True
     """False: every agent flies as if alone (no planning around or holding for the others), to
     measure what interaction costs against what take-off, landing and control cost."""
@@ -131,9 +128,6 @@ class Agent:
     """Where the current path segment began (to tell when the agent strays from it)."""
     passing: int | None = None
     """The passing layer it holds while above the flight altitude (0 is the lowest)."""
-    giving_way_to: str | None = None
-    """The agent this one waits off the way of, after stepping aside (see `_step_aside`)."""
-    gave_way_at: float = -1e9
     made_way_at: float = -1e9
     """When a stranded agent last made way (it does not do so again for a while)."""
     siblings: tuple[str, ...] = ()
@@ -301,7 +295,7 @@ class SimBackend:
             for k in f.drones:  # whoever stepped aside goes back to its place now
                 a = self.agents.get(f"d{k}")
                 if a is not None and a.home is not None and a.evading_for is not None:
-                    a.goal, a.evading_for, a.resume, a.giving_way_to, a.needs_plan, a.path = a.home, None, None, None, True, []
+                    a.goal, a.evading_for, a.resume, a.needs_plan, a.path = a.home, None, None, True, []
                     if a.phase == "hover":
                         a.phase = "fly"
             if all(self._in_place(k) for k in f.drones):
@@ -422,12 +416,6 @@ class SimBackend:
         cfg = self.cfg
         self._make_way()
         for a in sorted(self.agents.values(), key=lambda a: a.key):
-            if a.giving_way_to is not None and a.phase == "hover":
-                other = self.agents.get(a.giving_way_to)
-                if other is None or other.phase == "landed" or self.clock - a.gave_way_at >= cfg.yield_limit_s or \
-                        self._way_clear(other, a.centre, a.resume, self._separation(a, self._state(other))):
-                    a.phase, a.goal, a.resume, a.giving_way_to, a.needs_plan = "fly", a.resume, None, None, True
-                continue
             if a.phase != "fly":
                 continue
             stalled = [t for t in (a.stuck_since, a.blocked_since if a.blocked else None) if t is not None]
@@ -522,10 +510,6 @@ class SimBackend:
             q = (a.centre[0] + dx / d * 0.3, a.centre[1] + dy / d * 0.3)
             if not (x0 <= q[0] <= x1 and y0 <= q[1] <= y1):
                 return
-        elif self.cfg.clear_the_way and (q := self._out_of_way(a, other, clearance)) is not None:
-            # Off the other's whole remaining way, and wait there until it has passed (stepping
-            # aside sideways to where it heads now may leave the drone on its way further on).
-            a.giving_way_to, a.gave_way_at = other.key, self.clock
         else:
             ahead = other.path[0] if other.path else a.centre
             ux, uy = ahead[0] - other.centre[0], ahead[1] - other.centre[1]
@@ -545,44 +529,6 @@ class SimBackend:
         a.goal, a.needs_plan, a.path = q, True, []
         a.held_since = self.clock
         self.events.append({"t": round(self.clock, 3), "kind": "step-aside", "agent": a.key, "for": other.key})
-
-    def _out_of_way(self, a: Agent, other: Agent, need: float) -> Point | None:
-        """The spot nearest to `a`'s way to its goal from which what is left of `other`'s path
-        keeps `need` clear, on the side of that path `a` is on; None if there is none nearby."""
-        x0, y0, x1, y1 = self.bounds
-        goal = a.resume if a.resume is not None else a.goal
-        c = self._nearest_on_path(other, a.centre)
-        d = math.dist(a.centre, c)
-        if d > 1e-6:
-            sides = [((a.centre[0] - c[0]) / d, (a.centre[1] - c[1]) / d)]
-        else:  # right on its way: either side
-            ahead = other.path[0] if other.path else other.centre
-            ux, uy = ahead[0] - other.centre[0], ahead[1] - other.centre[1]
-            norm = math.hypot(ux, uy) or 1.0
-            sides = [(-uy / norm, ux / norm), (uy / norm, -ux / norm)]
-        others = [o for o in self._known(a) if o.key != other.key and self._same_layer(o.altitude, self.z[a.drones[0]])]
-        best = None
-        for ux, uy in sides:
-            for turn in (0, 1, -1, 2, -2):
-                cs, sn = math.cos(turn * math.pi / 6), math.sin(turn * math.pi / 6)
-                vx, vy = ux * cs - uy * sn, ux * sn + uy * cs
-                for reach in (need + 0.05, need + 0.15, need + 0.3):
-                    q = (c[0] + vx * reach, c[1] + vy * reach)
-                    if not (x0 <= q[0] <= x1 and y0 <= q[1] <= y1) or not self._clear_of_way(other, q, need):
-                        continue
-                    if any(math.dist(q, o.position) < self._separation(a, o) for o in others):
-                        continue
-                    cost = math.dist(a.centre, q) + (math.dist(q, goal) if goal is not None else 0.0)
-                    if best is None or cost < best[0]:
-                        best = (cost, q)
-                    break
-        return None if best is None else best[1]
-
-    def _way_clear(self, other: Agent, p: Point, q: Point, need: float) -> bool:
-        """What is left of `other`'s path keeps `need` clear of the segment from `p` to `q`."""
-        n = max(1, math.ceil(math.dist(p, q) / 0.05))
-        return all(self._clear_of_way(other, (p[0] + (q[0] - p[0]) * j / n, p[1] + (q[1] - p[1]) * j / n), need)
-                   for j in range(n + 1))
 
     def _make_way(self) -> None:
         """An agent standing still in another's way (a drone waiting at a pickup right on a
@@ -750,7 +696,7 @@ class SimBackend:
             a.needs_plan = False
             if r.path is None and a.resume is not None:
                 # The place it meant to step aside to is taken: head for its real goal instead.
-                a.goal, a.resume, a.giving_way_to, a.needs_plan = a.resume, None, None, True
+                a.goal, a.resume, a.needs_plan = a.resume, None, True
             elif r.path is None:
                 if not a.blocked:
                     a.blocked_since = self.clock
@@ -876,7 +822,7 @@ class SimBackend:
                         elif a.resume is not None:
                             # cannot come down at the place it stepped aside to: back up, go on
                             # above the crowd to its real goal and come down there
-                            a.phase, a.goal, a.resume, a.giving_way_to, a.path = "climb", a.resume, None, None, []
+                            a.phase, a.goal, a.resume, a.path = "climb", a.resume, None, []
                             a.held_since = None
                         elif blocker in self.agents:
                             # cannot come down onto its goal: back up, shift away from what is
@@ -960,11 +906,8 @@ class SimBackend:
         for a in sorted(self.agents.values(), key=lambda a: a.key):
             if a.phase == "fly" and a.layer == 0 and not a.path and not a.needs_plan and not a.blocked \
                     and a.goal is not None and math.dist(a.centre, a.goal) < 1e-5:
-                if a.resume is not None and a.giving_way_to is not None:  # off the way: wait there
-                    a.phase, a.path = "hover", []
-                    continue
                 if a.resume is not None:  # stepped aside: now on to the real goal
-                    a.goal, a.resume, a.giving_way_to, a.needs_plan = a.resume, None, None, True
+                    a.goal, a.resume, a.needs_plan = a.resume, None, True
                     continue
                 if a.flight is not None:
                     done.append(a.flight.id)
