@@ -79,17 +79,18 @@ class GroupPlanner:
         self._thread = ThreadPoolExecutor(max_workers=1, thread_name_prefix=f"planner-{key}")
 
     def submit(self, start: Point, goal: Point, shadows: list[Shadow], radius: float,
-               settled: frozenset[str] | None = None) -> Future:
-        return self._thread.submit(self.plan, start, goal, shadows, radius, settled)
+               settled: frozenset[str] | None = None, quick: bool = False) -> Future:
+        return self._thread.submit(self.plan, start, goal, shadows, radius, settled, quick)
 
     def close(self) -> None:
         self._thread.shutdown(wait=True)
 
     def plan(self, start: Point, goal: Point, shadows: list[Shadow], radius: float,
-             settled: frozenset[str] | None = None) -> PlanResult:
+             settled: frozenset[str] | None = None, quick: bool = False) -> PlanResult:
         """A path from `start` to `goal` keeping `radius` clear of every shadow. Only groups in
         `settled` (standing at their own goal; default: all) can block the goal: the others are
-        passing and will have moved on."""
+        passing and will have moved on. `quick`: only the straight line and the detours (to
+        look for a shortcut while a path is still good)."""
         clock = time.perf_counter()
         kept, timed = [], []
         for sh in shadows:
@@ -124,6 +125,8 @@ class GroupPlanner:
         path = self._detour(start, goal, shadows, radius, clear)
         if path is not None:
             return PlanResult(path, time.perf_counter() - clock, False)
+        if quick:
+            return PlanResult(None, time.perf_counter() - clock, False)
         path = self._ompl(start, goal, shadows, radius)
         return PlanResult(path, time.perf_counter() - clock, True)
 

@@ -42,6 +42,7 @@ from dataclasses import dataclass, field, replace
 from ..evaluation import evaluate
 from ..model import Problem, Solution
 from ..planning import GroupPlanner, GroupState, MessageBus, shadow
+from ..planning.planner import path_length
 from ..schedule import Flight
 from . import crazyflie
 from .world import World
@@ -86,6 +87,8 @@ class SimConfig:
     formation_m: float = crazyflie.FORMATION_RADIUS_M
     max_time_s: float | None = None
     gui: bool = False
+    shortcuts: bool = True
+    """Every look-ahead, an agent on a detour looks for a shorter way (the others move on)."""
     plan_in_time: bool = True
     """Check straight lines and detours against where the others fly in time, not against
     their whole swept shadows (see `uvrp.planning.planner`)."""
@@ -128,6 +131,8 @@ class Agent:
     """Where the current path segment began (to tell when the agent strays from it)."""
     passing: int | None = None
     """The passing layer it holds while above the flight altitude (0 is the lowest)."""
+    shortcut: bool = False
+    """The pending plan looks for a shorter way only: the path it has is kept otherwise."""
     made_way_at: float = -1e9
     """When a stranded agent last made way (it does not do so again for a while)."""
     siblings: tuple[str, ...] = ()
@@ -437,6 +442,11 @@ class SimBackend:
                     if o is not None:
                         a.needs_plan = True
                         self.events.append({"t": round(self.clock, 3), "kind": "predicted", "agent": a.key, "with": o})
+                    elif cfg.shortcuts and a.goal is not None and \
+                            self._path_left(a) > math.dist(a.centre, a.goal) + cfg.stray_m:
+                        # A detour planned around others who have moved on since: look for a
+                        # shorter way.
+                        a.needs_plan = a.shortcut = True
                 continue
             if self.clock - a.held_since < cfg.replan_after_s - 1e-9:
                 continue
@@ -682,7 +692,7 @@ class SimBackend:
                 shadows.append(replace(sh, radius=self._separation(a, o) - clearance))
             # Each plan runs on its group's own thread, one after another in a fixed order, so
             # OMPL draws its random numbers in the same order every run.
-            job = self._planner(a.key).submit(a.centre, a.goal, shadows, clearance, settled)
+            job = self._planner(a.key).submit(a.centre, a.goal, shadows, clearance, settled, quick=a.shortcut)
             job.result()
             futures.append((a, job.result))
         for a, fut in futures:
@@ -690,6 +700,10 @@ class SimBackend:
             self.plans += 1
             self.ompl_plans += r.used_ompl
             self.planning_time += r.planning_time_s
+            if a.shortcut:
+                a.shortcut = a.needs_plan = False
+                if r.path is None or path_length(r.path) > self._path_left(a) - 0.01:
+                    continue  # no shorter way: keep the path
             if a.path or a.blocked:
                 self.replans += 1
                 self.events.append({"t": round(self.clock, 3), "kind": "replan", "agent": a.key})
