@@ -112,12 +112,14 @@ def test_a_lone_drone_climbs_and_glides_at_45_degrees():
 @pytest.mark.parametrize(("solver", "size", "seed"), [
     ("lns", (5, 25), 2618010926612992928), ("lns", (5, 25), 3531884427578417659),
     ("lns", (5, 25), 1701966186587989252), ("lns", (5, 25), 2010163693048779419),
-    ("saga", (4, 20), 4361710073044691863), ("saga", (5, 25), 3171741989166892342)])
+    ("saga", (4, 20), 4361710073044691863), ("saga", (5, 25), 3171741989166892342),
+    ("saga", (5, 25), 7743407640538598701)])
 def test_crowded_runs_that_once_collided_or_jammed(solver, size, seed):
     # Runs from the predicted-vs-simulated experiment: one had a drone join its group from the
     # passing layer (and collide); the others jammed: on a drone that had stepped aside from
     # its own pickup, under a drone coming down onto its place, on a drone nudged off the
-    # flight altitude, on a step-aside spot that was taken, two drones taking off side by side.
+    # flight altitude, on a step-aside spot that was taken, two drones taking off side by side,
+    # two groups waiting to lift at almost the same place, each in the other's formation.
     from uvrp.experiments.sim_vs_predicted import DEPOT_SEPARATION_M
     from uvrp.experiments.table2 import derived_seed
 

@@ -169,6 +169,8 @@ class SimBackend:
             self.slack[(None, k)] = round(2 * (predicted.objective.time - d.finish_s)) / 2
         self.slots: dict[int, dict[int, int]] = {}
         self.pending_carry: dict[int, Flight] = {}
+        self.bound_for: list[int | None] = [None] * n
+        """The mission each drone flies to or waits at (also while it makes way), until it lifts."""
         self.slot_angle: dict[int, float] = {}
         # measurements
         self.flown = [0.0] * n
@@ -205,6 +207,7 @@ class SimBackend:
             (k,) = f.drones
             a = self._single(k)
             a.flight, a.goal = f, self._slot(f) if f.kind == "empty" else f.target
+            self.bound_for[k] = f.mission if f.kind == "empty" else None
             if a.phase in ("hover", "landed"):
                 a.phase = "takeoff" if self.z[k] < self.cfg.altitude_m - 1e-9 else "fly"
             a.needs_plan = a.phase in ("fly", "takeoff")
@@ -297,9 +300,11 @@ class SimBackend:
     def _form_ready_groups(self) -> None:
         for i in sorted(self.pending_carry):
             f = self.pending_carry[i]
-            for k in f.drones:  # whoever stepped aside goes back to its place now
+            for k in f.drones:  # whoever stepped aside goes back to its place now...
                 a = self.agents.get(f"d{k}")
                 if a is not None and a.home is not None and a.evading_for is not None:
+                    if self._comes_first(self.agents.get(a.evading_for), i):
+                        continue  # ...unless it made way for a group before this one
                     a.goal, a.evading_for, a.resume, a.needs_plan, a.path = a.home, None, None, True, []
                     if a.phase == "hover":
                         a.phase = "fly"
@@ -322,6 +327,7 @@ class SimBackend:
         self.agents[key] = a
         for k in f.drones:
             self.member_of[k] = key
+            self.bound_for[k] = None
         self._announce(a)
         self.events.append({"t": round(self.clock, 3), "kind": "lift", "mission": i, "drones": list(f.drones)})
 
@@ -360,8 +366,9 @@ class SimBackend:
         """Centre distance a plan keeps from `o`: the safety requirement plus the margin; drones
         about to lift the same payload only add a little, or they could never meet in formation."""
         extra = max(self.cfg.margin_m, 2 * self._buffer())
-        if a.flight is not None and a.flight.kind == "empty" and o.key.startswith("d"):
-            if int(o.key[1:]) in self.s.drones[a.flight.mission]:
+        if len(a.drones) == 1 and o.key.startswith("d"):
+            i = self.bound_for[a.drones[0]]
+            if i is not None and i == self.bound_for[int(o.key[1:])]:
                 extra = 1.5 * self._buffer()
         return self._required(a, o) + extra
 
@@ -553,7 +560,7 @@ class SimBackend:
             elif a.held_since is not None and self.clock - a.held_since >= cfg.replan_after_s and a.held_by:
                 b = self.agents.get(a.held_by)
                 stuck = [(b, self._nearest_on_path(a, b.centre))] if b is not None and (
-                    self._is_settled(b) or self._is_stranded(b)) else []
+                    self._is_settled(b, a) or self._is_stranded(b)) else []
             else:
                 continue
             for b, spot in stuck:
@@ -584,12 +591,20 @@ class SimBackend:
             if other is None or other.phase == "landed" or self._clear_of_way(other, b.home, self._separation(other, self._state(b))):
                 b.goal, b.evading_for, b.phase, b.needs_plan = b.home, None, "fly", True
 
-    def _is_settled(self, b: Agent) -> bool:
+    def _is_settled(self, b: Agent, for_agent: Agent | None = None) -> bool:
         """Standing still with nothing to do until others come (it may already be stepping
-        aside); never while lifting or dropping a payload."""
+        aside); never while lifting or dropping a payload, and while its group is ready to
+        lift only for a drone of a group that comes before it in the plan's order (two
+        groups lifting at almost the same place cannot both be in formation at once)."""
         busy = {k for _, _, f in self.holds for k in f.drones}
-        busy |= {k for f in self.pending_carry.values() for k in f.drones}
+        busy |= {k for i, f in self.pending_carry.items() if not self._comes_first(for_agent, i) for k in f.drones}
         return b.phase == "hover" and b.flight is None and b.layer == 0 and not busy & set(b.drones)
+
+    def _comes_first(self, a: Agent | None, mission: int) -> bool:
+        """Whether `a` is a drone bound for a mission before `mission` in the plan's order."""
+        if a is None or len(a.drones) != 1 or self.bound_for[a.drones[0]] is None:
+            return False
+        return self.position_in_order[self.bound_for[a.drones[0]]] < self.position_in_order[mission]
 
     def _free_spot(self, b: Agent, spot: Point, away: Point, reach: float) -> Point | None:
         x0, y0, x1, y1 = self.bounds
@@ -609,7 +624,7 @@ class SimBackend:
 
     def _settled_near(self, a: Agent, spot: Point) -> list[Agent]:
         return [b for b in sorted(self.agents.values(), key=lambda b: b.key)
-                if b is not a and self._is_settled(b) and math.dist(b.centre, spot) < self._separation(a, self._state(b))]
+                if b is not a and self._is_settled(b, a) and math.dist(b.centre, spot) < self._separation(a, self._state(b))]
 
     def _nearest_on_path(self, a: Agent, q: Point) -> Point:
         best, pos = a.centre, a.centre
