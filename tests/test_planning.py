@@ -2,7 +2,8 @@ import math
 
 import pytest
 
-from uvrp.planning import GroupPlanner, GroupState, MessageBus, Shadow, clear_of, segment_clear_of, shadow
+from uvrp.planning import (GroupPlanner, GroupState, MessageBus, Shadow, clear_of, path_clear_in_time,
+                           segment_clear_of, shadow)
 
 BOUNDS = (-0.5, -0.5, 4.5, 4.5)
 
@@ -20,6 +21,37 @@ def test_shadow_ends_where_the_path_ends():
     sh = shadow(GroupState("d0", (1.0, 1.0), (0.5, 0.0), 0.1, 0.0, reach=0.2), horizon_s=2.0)
     assert sh.b == pytest.approx((1.2, 1.0))
     assert shadow(GroupState("d0", (1.0, 1.0), (0.0, 0.0), 0.1, 0.0, reach=0.0), 2.0).b == (1.0, 1.0)
+
+
+def test_shadow_in_time_flies_on_and_stops_only_where_its_path_ends():
+    flying_on = shadow(GroupState("d0", (1.0, 1.0), (0.5, 0.0), 0.1, 0.0), horizon_s=1.0)
+    assert flying_on.at(0.0) == (1.0, 1.0) and flying_on.at(0.6) == pytest.approx((1.3, 1.0))
+    assert flying_on.at(1.5) is None  # past the horizon it has flown on: unknown, not in the way
+    stopping = shadow(GroupState("d0", (1.0, 1.0), (0.5, 0.0), 0.1, 0.0, reach=0.2), horizon_s=1.0)
+    assert stopping.at(0.2) == pytest.approx((1.1, 1.0)) and stopping.at(5.0) == pytest.approx((1.2, 1.0))
+    standing = shadow(GroupState("d0", (1.0, 1.0), (0.0, 0.0), 0.1, 0.0), horizon_s=1.0)
+    assert standing.at(100.0) == (1.0, 1.0)
+
+
+def test_a_path_in_time_passes_behind_a_group_that_crosses_it():
+    # A group at (2, 1) flies up at 0.5 m/s; a drone from (0, 0) to (4, 0) at 0.5 m/s gets to
+    # x = 2 after 4 s: the group left the line 2.6 s earlier. In space the sweep is in the way.
+    crossing = shadow(GroupState("m1", (2.0, -0.5), (0.0, 0.5), 0.2, 0.0), horizon_s=2.0)
+    assert not segment_clear_of((0.0, 0.0), (4.0, 0.0), [crossing], 0.05)
+    assert path_clear_in_time([(0.0, 0.0), (4.0, 0.0)], [crossing], 0.05, speed=0.5)
+    # A faster drone (2 m/s) gets there after 1 s, as the group crosses.
+    assert not path_clear_in_time([(0.0, 0.0), (4.0, 0.0)], [crossing], 0.05, speed=2.0)
+    # Planners given their speed take the straight line; without it they go around the sweep.
+    timed = GroupPlanner("t", BOUNDS, speed=0.5).plan((0.0, 0.0), (4.0, 0.0), [crossing], 0.05)
+    assert timed.path == [(0.0, 0.0), (4.0, 0.0)]
+    spatial = GroupPlanner("t", BOUNDS).plan((0.0, 0.0), (4.0, 0.0), [crossing], 0.05)
+    assert len(spatial.path) > 2 and _valid(spatial.path, [crossing], 0.05)
+
+
+def test_a_quick_plan_never_calls_ompl():
+    wall = [Shadow(f"w{y}", (2.0, y / 10), (2.0, y / 10), 0.1) for y in range(-5, 46) if not 28 <= y <= 32]
+    r = GroupPlanner("t", BOUNDS).plan((0.5, 1.0), (3.5, 1.0), wall, 0.05, quick=True)
+    assert r.path is None and not r.used_ompl
 
 
 def test_segment_check_finds_an_obstacle_in_the_middle():
