@@ -12,19 +12,23 @@ Two layers keep the swarm safe and moving:
   stop at once). Moving away from a too-close agent is always allowed. So no two drones outside
   one group ever come closer than the safety distance, whatever the planner does.
 - **Liveness**: plans avoid the others' circles and velocity shadows (OMPL's Informed RRT*
-  behind a straight-line and a one-detour shortcut). An agent held by the safety layer for
-  `replan_after_s` re-plans around what holds it, unless what holds it is moving and has
-  priority (then it waits for it to pass); every `lookahead_every_s` a flying agent also looks
-  `horizon_s` ahead and re-plans if it would meet one that will not give way. Priority: groups
+  behind a straight line and a one-point detour, both checked in time against where the
+  others fly, so a plan may pass behind an agent that moves on). An agent held by the safety
+  layer for `replan_after_s` re-plans around what holds it, unless what holds it is moving
+  and has priority (then it waits for it to pass); every `lookahead_every_s` a flying agent
+  also looks `horizon_s` ahead and re-plans if it would meet one that will not give way, and
+  an agent on a detour looks for a shorter way (those it went around move on too). Priority: groups
   carrying a payload first, then lone drones flying to a pickup or home by how long the plan
   has them wait when they get there (the least first), then by the plan's order, ties by
   name; a strict order, so two agents never wait for each other. A goal is blocked only by an
-  agent standing at its own goal, or hovering on its way because its own goal is taken, which then steps
-  aside for a while ("make way"). A single drone held for `climb_after_s` by one with
+  agent standing at its own goal, or hovering on its way because its own goal is taken,
+  which then steps aside for a while ("make way"). A single drone held for `climb_after_s` by one with
   priority climbs into the lowest passing layer nobody else holds (`passing_layer_m` above
   the flight altitude, then `layer_gap_m` apart, so two agents passing above never meet),
   flies over, and comes down at its goal; a group does so only when two groups hold each
   other for twice that (their drones interleaved, so that no way along the ground frees them).
+  Two groups lifting at almost the same place cannot both be in formation: the later one in
+  the plan's order makes way for the earlier one's members.
   A watchdog stops the run if nothing has moved or finished for `watchdog_s`.
 
 Drones take off at 45 degrees along their first path and glide the last stretch home at 45
@@ -87,8 +91,9 @@ class SimConfig:
     formation_m: float = crazyflie.FORMATION_RADIUS_M
     max_time_s: float | None = None
     gui: bool = False
-    shortcuts: bool = True
-    """Every look-ahead, an agent on a detour looks for a shorter way (the others move on)."""
+    shortcut_m: float | None = 0.1
+    """Every look-ahead, an agent whose way is this much longer than the straight line looks
+    for a shorter one (the others it went around have moved on); None: never."""
     plan_in_time: bool = True
     """Check straight lines and detours against where the others fly in time, not against
     their whole swept shadows (see `uvrp.planning.planner`)."""
@@ -449,8 +454,8 @@ class SimBackend:
                     if o is not None:
                         a.needs_plan = True
                         self.events.append({"t": round(self.clock, 3), "kind": "predicted", "agent": a.key, "with": o})
-                    elif cfg.shortcuts and a.goal is not None and \
-                            self._path_left(a) > math.dist(a.centre, a.goal) + cfg.stray_m:
+                    elif cfg.shortcut_m is not None and a.goal is not None and \
+                            self._path_left(a) > math.dist(a.centre, a.goal) + cfg.shortcut_m:
                         # A detour planned around others who have moved on since: look for a
                         # shorter way.
                         a.needs_plan = a.shortcut = True
@@ -861,7 +866,13 @@ class SimBackend:
                             d = math.hypot(dx, dy) or 1.0
                             shift = self._required(a, self._state(b)) + 2 * self._buffer()
                             q = (a.centre[0] + dx / d * shift, a.centre[1] + dy / d * shift)
-                            a.phase, a.resume, a.goal, a.path = "climb", a.goal, q, []
+                            if a.layer == 1:
+                                a.phase, a.resume, a.goal, a.path = "climb", a.goal, q, []
+                            else:
+                                # Caught between layers (its climb was cut short): shift at
+                                # this height, where climbing back may be as blocked as before.
+                                a.phase, a.layer, a.resume, a.goal, a.path = "fly", 1, a.goal, q, []
+                                a.needs_plan = True
                             a.held_since = None
             elif a.phase == "fly" and a.path and not a.blocked:
                 step, dz = v * cfg.dt, self._altitude_hold(a)
