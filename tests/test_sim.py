@@ -113,13 +113,14 @@ def test_a_lone_drone_climbs_and_glides_at_45_degrees():
     ("lns", (5, 25), 2618010926612992928), ("lns", (5, 25), 3531884427578417659),
     ("lns", (5, 25), 1701966186587989252), ("lns", (5, 25), 2010163693048779419),
     ("saga", (4, 20), 4361710073044691863), ("saga", (5, 25), 3171741989166892342),
-    ("saga", (5, 25), 7743407640538598701)])
+    ("saga", (5, 25), 7743407640538598701), ("lns", (5, 30), 6416908073060355490)])
 def test_crowded_runs_that_once_collided_or_jammed(solver, size, seed):
     # Runs from the predicted-vs-simulated experiment: one had a drone join its group from the
     # passing layer (and collide); the others jammed: on a drone that had stepped aside from
     # its own pickup, under a drone coming down onto its place, on a drone nudged off the
     # flight altitude, on a step-aside spot that was taken, two drones taking off side by side,
-    # two groups waiting to lift at almost the same place, each in the other's formation.
+    # two groups waiting to lift at almost the same place, each in the other's formation, a
+    # drone caught between layers (one above it, one beside it below).
     from uvrp.experiments.sim_vs_predicted import DEPOT_SEPARATION_M
     from uvrp.experiments.table2 import derived_seed
 
@@ -127,3 +128,26 @@ def test_crowded_runs_that_once_collided_or_jammed(solver, size, seed):
     plan = solve(p, solver, seed=seed, params={"threads": 1} if solver == "lns" else None)
     r = simulate(p, plan.solution, seed=seed).report
     assert r.collisions == 0 and not r.deadlock and r.delivered == size[1]
+
+
+@pytest.mark.parametrize("shortcut_m", [0.03, None])
+def test_a_drone_on_a_needless_detour_takes_the_straight_way_at_its_next_look_ahead(shortcut_m):
+    from uvrp import Solution
+    from uvrp.schedule import Scheduler
+    from uvrp.sim.backend import SimBackend
+
+    p = Problem(drones=(Drone((0.5, 1.0)),), missions=(Mission((3.5, 1.0), (3.5, 2.0), 1.0),), speed=0.5)
+    b = SimBackend(p, Solution((0,), ((0,),)), SimConfig(shortcut_m=shortcut_m))
+    Scheduler(p, Solution((0,), ((0,),)), b).start()
+    a = b.agents["d0"]
+    while a.phase != "fly":
+        b._tick()
+    goal = a.goal
+    a.path, a.segment_start = [(2.0, 2.0), goal], a.centre  # as if planned round someone now gone
+    for _ in range(int(0.5 / b.cfg.dt)):
+        b._tick()
+    if shortcut_m is None:
+        assert a.path[0] == (2.0, 2.0)
+    else:
+        assert a.path == [goal]
+    b.close()

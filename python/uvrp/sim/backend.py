@@ -91,7 +91,7 @@ class SimConfig:
     formation_m: float = crazyflie.FORMATION_RADIUS_M
     max_time_s: float | None = None
     gui: bool = False
-    shortcut_m: float | None = 0.1
+    shortcut_m: float | None = 0.03
     """Every look-ahead, an agent whose way is this much longer than the straight line looks
     for a shorter one (the others it went around have moved on); None: never."""
     plan_in_time: bool = True
