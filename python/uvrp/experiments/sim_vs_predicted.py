@@ -45,14 +45,16 @@ class Trial:
     instance_seed: int
     seed: int
     solver: str
+    sim: tuple[tuple[str, Any], ...] = ()
+    """`SimConfig` fields to change from their defaults (to compare variants of the simulator)."""
 
 
 def run_trial(t: Trial) -> dict[str, Any]:
-    from ..sim import simulate
+    from ..sim import SimConfig, simulate
 
     problem = generate("paper", t.drones, t.missions, t.instance_seed, min_depot_separation=DEPOT_SEPARATION_M)
     plan = solve(problem, t.solver, seed=t.seed, params={"threads": 1} if t.solver == "lns" else None)
-    report = simulate(problem, plan.solution, seed=t.seed).report
+    report = simulate(problem, plan.solution, SimConfig(**dict(t.sim)), seed=t.seed).report
     return {"n": t.drones, "m": t.missions, "trial": t.trial, "seed": t.seed, **asdict(report)}
 
 
@@ -119,12 +121,15 @@ def run(
     seed: int = 0,
     runner: Runner | None = None,
     on_done: Callable[[], None] | None = None,
+    sim: dict[str, Any] | None = None,
 ) -> SimVsPredicted:
+    """`sim`: `SimConfig` fields to change for every trial (the defaults otherwise)."""
     from ..errors import UvrpError
 
     if trials < 1:
         raise UvrpError(f"trials: must be at least 1, got {trials}")
-    tasks = [Trial(n, m, t, derived_seed(seed, n, m), derived_seed(seed, n, m, t, 2), solver)
+    changes = tuple(sorted((sim or {}).items()))
+    tasks = [Trial(n, m, t, derived_seed(seed, n, m), derived_seed(seed, n, m, t, 2), solver, changes)
              for n, m in sizes for t in range(trials)]
     rows = (runner or default_runner()).map(run_trial, tasks, on_done)
     return SimVsPredicted(tuple(rows), tuple(tuple(s) for s in sizes), solver, trials)
