@@ -12,25 +12,20 @@ import platform
 import sys
 from statistics import fmean
 
-from uvrp import generate, solve
-from uvrp.experiments.sim_vs_predicted import DEPOT_SEPARATION_M, SIZES
-from uvrp.experiments.table2 import derived_seed
-from uvrp.sim import SimConfig, simulate
+from uvrp.experiments import sim_vs_predicted
 
 
 def run(trials: int = 5) -> tuple[float, float]:
-    alone, together = [], []
-    for n, m in SIZES:
-        p = generate("paper", n, m, derived_seed(0, n, m), min_depot_separation=DEPOT_SEPARATION_M)
-        for t in range(trials):
-            seed = derived_seed(0, n, m, t, 2)
-            plan = solve(p, "saga", seed=seed)
-            for errors, cfg in ((together, SimConfig()), (alone, SimConfig(interaction=False))):
-                r = simulate(p, plan.solution, cfg, seed=seed).report
-                errors.append(r.time_error)
-        print(f"(n={n}, m={m}): time error together {100 * fmean(together[-trials:]):+.1f}%, "
-              f"alone {100 * fmean(alone[-trials:]):+.1f}%", flush=True)
-    return fmean(together), fmean(alone)
+    """The same trials (plans and seeds) as the predicted-vs-simulated table, flown both ways."""
+    together = list(sim_vs_predicted.run(trials, solver="saga").rows)
+    alone = list(sim_vs_predicted.run(trials, solver="saga", sim={"interaction": False}).rows)
+    def error(rows: list[dict], size: tuple[int, int] | None = None) -> float:
+        return fmean(r["actual_time_s"] / r["predicted_time_s"] - 1 for r in rows if size in (None, (r["n"], r["m"])))
+
+    for size in sim_vs_predicted.SIZES:
+        print(f"(n={size[0]}, m={size[1]}): time error together {100 * error(together, size):+.1f}%, "
+              f"alone {100 * error(alone, size):+.1f}%", flush=True)
+    return error(together), error(alone)
 
 
 def main() -> None:

@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Iterable
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 from .bus import GroupState
 
@@ -28,6 +28,10 @@ class Shadow:
     """How fast the group moves from `a` towards `b` (zero: it stands at `a`)."""
     stops: bool = True
     """Whether the group stops at `b` (its path ends there) rather than flying on out of sight."""
+
+    def present(self) -> Shadow:
+        """Just the circle where the group is now, standing there."""
+        return replace(self, b=self.a, velocity=(0.0, 0.0), stops=True)
 
     def at(self, t: float) -> Point | None:
         """Where the group is `t` seconds from now; None once it has flown past `b` and on."""

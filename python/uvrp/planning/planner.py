@@ -14,9 +14,7 @@ import sys
 import time
 from collections.abc import Callable
 from concurrent.futures import Future, ThreadPoolExecutor
-from dataclasses import dataclass
-
-from dataclasses import replace
+from dataclasses import dataclass, replace
 
 from .geometry import Shadow, clear_of, path_clear_in_time, segment_clear_of
 
@@ -94,19 +92,18 @@ class GroupPlanner:
         clock = time.perf_counter()
         kept, timed = [], []
         for sh in shadows:
-            now = replace(sh, b=sh.a, velocity=(0.0, 0.0), stops=True)  # the group's present circle
-            # A circle that covers the start shrinks to just below it, so the plan may move away
-            # but never closer; a shadow that covers the start shrinks to the circle (keep out of
-            # where it is, not where it is heading).
-            gap = now.distance(start)
-            if gap < radius:
-                sh = now = replace(now, radius=now.radius - (radius - gap) - 1e-9)
-            elif sh.distance(start) < radius:
-                sh = now
-            timed_sh = replace(now, velocity=sh.velocity, b=sh.b, stops=sh.stops) if gap < radius else sh
+            # A shadow that covers the start shrinks to the group's present circle (keep out of
+            # where it is, not where it is heading), in time too; a circle that still covers the
+            # start shrinks to just below it, so the plan may move away but never closer.
+            if sh.distance(start) < radius:
+                sh = sh.present()
+                gap = sh.distance(start)
+                if gap < radius:
+                    sh = replace(sh, radius=sh.radius - (radius - gap) - 1e-9)
+            timed_sh = sh
             # Near the goal only where a group is now counts, and only if it stays there.
             if sh.distance(goal) < radius:
-                sh = now
+                sh = sh.present()
                 if sh.distance(goal) < radius:
                     if settled is None or sh.key in settled:
                         return PlanResult(None, time.perf_counter() - clock, False)

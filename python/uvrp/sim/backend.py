@@ -365,7 +365,7 @@ class SimBackend:
     @staticmethod
     def _path_left(a: Agent) -> float:
         """How far the agent still flies along its path."""
-        return sum(math.dist(p, q) for p, q in zip([a.centre, *a.path], a.path))
+        return path_length([a.centre, *a.path])
 
     def _separation(self, a: Agent, o: GroupState) -> float:
         """Centre distance a plan keeps from `o`: the safety requirement plus the margin; drones
