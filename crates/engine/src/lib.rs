@@ -1,12 +1,13 @@
 //! uvrp engine: instances, exact evaluation, solvers. Pure computation, no I/O.
 
+pub mod assignment;
 pub mod bounds;
 pub mod evaluate;
 pub mod problem;
 pub mod solution;
 pub mod solvers;
 
-pub use bounds::{lower_bounds, Bounds};
+pub use bounds::{lower_bounds, lower_bounds_within, Bounds};
 pub use evaluate::{evaluate, Cost, Evaluation, Evaluator};
 pub use problem::{Point, Problem, ProblemError};
 pub use solution::{check, Solution, SolutionError};

@@ -11,6 +11,20 @@ pub const WEIGHT_TOLERANCE: f64 = 1e-9;
 /// Above this many table entries the approach distances are computed on the fly instead.
 const MAX_TABLE_ENTRIES: usize = 16_000_000;
 
+/// Accepted ranges. Inside them every distance, time and objective of any plan is a finite
+/// float with room to spare (a leg is at most `2.9e7` m and `2.9e13` s; ten million of them sum
+/// to under `1e21`), so no computation can overflow to infinity or divide by a denormal.
+/// Largest absolute coordinate (m): 10,000 km.
+pub const MAX_COORDINATE: f64 = 1e7;
+/// Slowest and fastest speed (m/s).
+pub const MIN_SPEED: f64 = 1e-6;
+pub const MAX_SPEED: f64 = 1e6;
+/// Longest service time (s), about 30 years.
+pub const MAX_SERVICE_TIME: f64 = 1e9;
+/// Smallest and largest capacity and weight (any unit, the same for both).
+pub const MIN_WEIGHT: f64 = 1e-9;
+pub const MAX_WEIGHT: f64 = 1e12;
+
 #[derive(Debug, Clone, PartialEq)]
 pub struct ProblemError(pub String);
 
@@ -29,10 +43,45 @@ pub fn distance(a: Point, b: Point) -> f64 {
 }
 
 /// Drones needed for a payload of `weight` when each lifts `capacity`.
+/// Saturates at `usize::MAX` for a ratio that is not finite or too large (never fewer drones
+/// than needed, so such a payload is refused as infeasible).
 pub fn required_drones(weight: f64, capacity: f64) -> usize {
     let ratio = weight / capacity;
+    if !ratio.is_finite() || ratio >= usize::MAX as f64 {
+        return usize::MAX;
+    }
     let needed = (ratio - WEIGHT_TOLERANCE * ratio.max(1.0)).ceil();
+    // In range by the check above; `as` only drops the (zero) fraction.
     needed.max(1.0) as usize
+}
+
+/// Checks that `v` is finite and in `[lo, hi]`, naming `name`.
+fn in_range(name: &str, v: f64, lo: f64, hi: f64) -> Result<(), ProblemError> {
+    if v.is_finite() && v >= lo && v <= hi {
+        Ok(())
+    } else {
+        Err(ProblemError(format!("{name}: must be a number in [{}, {}], got {v}", short(lo), short(hi))))
+    }
+}
+
+/// `0`, `1e-9`, `1e7`: range ends as a reader writes them.
+fn short(x: f64) -> String {
+    if x == 0.0 {
+        "0".into()
+    } else {
+        format!("{x:e}")
+    }
+}
+
+fn check_point(name: &str, p: Point) -> Result<(), ProblemError> {
+    if p.iter().all(|c| c.is_finite() && c.abs() <= MAX_COORDINATE) {
+        Ok(())
+    } else {
+        Err(ProblemError(format!(
+            "{name}: coordinates must be finite numbers within +-{} m, got [{}, {}]",
+            short(MAX_COORDINATE), p[0], p[1]
+        )))
+    }
 }
 
 /// An immutable uVRP instance. Positions are "nodes": `0..n` are the depots, `n..n+m` the
@@ -78,48 +127,39 @@ impl Problem {
         if n == 0 {
             return err("drones: at least one drone is needed".into());
         }
+        // Plans store drone indices as u32.
+        if n > u32::MAX as usize {
+            return err(format!("drones: at most {} drones, got {n}", u32::MAX));
+        }
         if deliveries.len() != m || weights.len() != m {
             return err("missions: pickups, deliveries and weights differ in length".into());
         }
-        for (name, v, positive) in [
-            ("capacity", capacity, true),
-            ("speed", speed, true),
-            ("pickup_time", pickup_time, false),
-            ("dropoff_time", dropoff_time, false),
-        ] {
-            if !v.is_finite() || v < 0.0 || (positive && v == 0.0) {
-                let want = if positive { "a positive" } else { "a non-negative" };
-                return err(format!("{name}: must be {want} finite number, got {v}"));
-            }
-        }
-        for (k, p) in depots.iter().enumerate() {
-            if !p.iter().all(|c| c.is_finite()) {
-                return err(format!("drones[{k}].depot: coordinates must be finite"));
-            }
+        in_range("capacity", capacity, MIN_WEIGHT, MAX_WEIGHT)?;
+        in_range("speed", speed, MIN_SPEED, MAX_SPEED)?;
+        in_range("pickup_time", pickup_time, 0.0, MAX_SERVICE_TIME)?;
+        in_range("dropoff_time", dropoff_time, 0.0, MAX_SERVICE_TIME)?;
+        for (k, &p) in depots.iter().enumerate() {
+            check_point(&format!("drones[{k}].depot"), p)?;
         }
         let mut required = Vec::with_capacity(m);
         for i in 0..m {
-            for (field, p) in [("pickup", pickups[i]), ("delivery", deliveries[i])] {
-                if !p.iter().all(|c| c.is_finite()) {
-                    return err(format!("missions[{i}].{field}: coordinates must be finite"));
-                }
-            }
+            check_point(&format!("missions[{i}].pickup"), pickups[i])?;
+            check_point(&format!("missions[{i}].delivery"), deliveries[i])?;
             let w = weights[i];
-            if !w.is_finite() || w <= 0.0 {
-                return err(format!("missions[{i}].weight: must be a positive finite number, got {w}"));
-            }
+            in_range(&format!("missions[{i}].weight"), w, MIN_WEIGHT, MAX_WEIGHT)?;
             let c = required_drones(w, capacity);
             if c > n {
-                return err(format!(
-                    "missions[{i}]: weight {w} needs {c} drones but only {n} exist (infeasible)"
-                ));
+                let needs = if c == usize::MAX { "more drones than exist".to_string() } else { format!("{c} drones") };
+                return err(format!("missions[{i}]: weight {w} needs {needs} but only {n} exist (infeasible)"));
             }
             required.push(c);
         }
         let mut offsets = Vec::with_capacity(m + 1);
-        offsets.push(0);
+        let mut total = 0;
+        offsets.push(total);
         for &c in &required {
-            offsets.push(offsets.last().unwrap() + c);
+            total += c;
+            offsets.push(total);
         }
         let loaded: Vec<f64> = (0..m).map(|i| distance(pickups[i], deliveries[i])).collect();
         let carry_time = loaded.iter().map(|d| d / speed).collect();
@@ -299,5 +339,28 @@ mod tests {
         assert!(e.unwrap_err().0.contains("drones[0].depot"));
         let e = Problem::new(vec![[0.0, 0.0]], vec![], vec![], vec![], 1.0, 0.0, 0.0, 0.0);
         assert!(e.unwrap_err().0.contains("speed"));
+    }
+
+    /// Values that are finite but would overflow or divide to infinity are refused.
+    #[test]
+    fn refuses_what_cannot_be_computed_in_finite_floats() {
+        let one = |depot: Point, pickup: Point, w: f64, cap: f64, speed: f64, service: f64| {
+            Problem::new(vec![depot], vec![pickup], vec![[0.0, 0.0]], vec![w], cap, speed, service, 0.0)
+        };
+        let field = |r: Result<Problem, ProblemError>| r.unwrap_err().0.split(':').next().unwrap_or("").to_string();
+        assert_eq!(field(one([2e154, 0.0], [0.0, 0.0], 1.0, 1.0, 1.0, 0.0)), "drones[0].depot");
+        assert_eq!(field(one([0.0, 0.0], [-1e308, 0.0], 1.0, 1.0, 1.0, 0.0)), "missions[0].pickup");
+        assert_eq!(field(one([0.0, 0.0], [1.0, 0.0], 1.0, 1.0, 1e-320, 0.0)), "speed");
+        assert_eq!(field(one([0.0, 0.0], [1.0, 0.0], 1.0, 1e-320, 1.0, 0.0)), "capacity");
+        assert_eq!(field(one([0.0, 0.0], [1.0, 0.0], 1e300, 1.0, 1.0, 0.0)), "missions[0].weight");
+        assert_eq!(field(one([0.0, 0.0], [1.0, 0.0], 1.0, 1.0, 1.0, 1e300)), "pickup_time");
+        // The edges of the ranges are accepted, and give finite costs.
+        let p = one([1e7, -1e7], [-1e7, 1e7], 1e12, 1e12, 1e-6, 1e9).unwrap();
+        let s = crate::solution::Solution::from_lists(&p, vec![0], &[vec![0]]).unwrap();
+        let c = crate::evaluate::evaluate(&p, &s).cost;
+        assert!(c.distance.is_finite() && c.time.is_finite());
+        // A ratio of weight to capacity too large to count is infeasible, not one drone.
+        assert!(required_drones(1e12, 1e-9) > 1_000_000);
+        assert_eq!(required_drones(f64::INFINITY, 1.0), usize::MAX);
     }
 }

@@ -139,6 +139,12 @@ solver_params!(LnsParams, lns_fields, lns_defaults, [
     ruin_candidates, ruin_rate, regroup_window,
 ]);
 
+fn random_checked(d: &Bound<'_, PyDict>) -> PyResult<RandomParams> {
+    let p = random_params(d)?;
+    p.validate().map_err(PyValueError::new_err)?;
+    Ok(p)
+}
+
 fn saga_params(d: &Bound<'_, PyDict>) -> PyResult<SagaParams> {
     let p = saga_fields(d)?;
     p.validate().map_err(PyValueError::new_err)?;
@@ -151,11 +157,23 @@ fn lns_params(d: &Bound<'_, PyDict>) -> PyResult<LnsParams> {
     Ok(p)
 }
 
-/// Lower bounds `(J_dist, J_time)` valid for every plan of `problem` (see the engine's `bounds`).
+/// Lower bounds `(J_dist, J_time)` valid for every plan of `problem` (see the engine's `bounds`),
+/// improved for at most `time_limit_s` seconds (default: a fixed, deterministic work budget).
 #[pyfunction]
-fn lower_bounds(py: Python<'_>, problem: &PyProblem) -> (f64, f64) {
-    let b = py.detach(|| uvrp_engine::lower_bounds(&problem.inner));
-    (b.distance, b.time)
+#[pyo3(signature = (problem, time_limit_s=None))]
+fn lower_bounds(py: Python<'_>, problem: &PyProblem, time_limit_s: Option<f64>) -> PyResult<(f64, f64)> {
+    let deadline = match time_limit_s {
+        None => None,
+        Some(t) => Some(std::time::Instant::now() + duration("time_limit_s", t)?),
+    };
+    let b = py.detach(|| uvrp_engine::lower_bounds_within(&problem.inner, deadline));
+    Ok((b.distance, b.time))
+}
+
+/// Seconds as a `Duration`, refusing what it cannot hold (negative, NaN, over ~5e11 years).
+fn duration(name: &str, seconds: f64) -> PyResult<Duration> {
+    Duration::try_from_secs_f64(seconds)
+        .map_err(|_| PyValueError::new_err(format!("{name}: must be a non-negative number of seconds that a clock can count, got {seconds}")))
 }
 
 /// Default parameters of a solver, as a dict.
@@ -196,17 +214,12 @@ fn solve<'py>(
     if !(0.0..=1.0).contains(&mu) {
         return Err(PyValueError::new_err(format!("mu: must be in [0, 1], got {mu}")));
     }
-    if let Some(t) = time_limit {
-        if !(t.is_finite() && t >= 0.0) {
-            return Err(PyValueError::new_err(format!("time_limit: must be a non-negative number of seconds, got {t}")));
-        }
-    }
     let given = match params {
         Some(d) => d.copy()?,
         None => PyDict::new(py),
     };
     let parsed = match solver {
-        "random" => Params::Random(random_params(&given)?),
+        "random" => Params::Random(random_checked(&given)?),
         "saga" => Params::Saga(saga_params(&given)?),
         "lns" => Params::Lns(lns_params(&given)?),
         other => return Err(PyKeyError::new_err(format!("unknown solver '{other}'"))),
@@ -214,7 +227,8 @@ fn solve<'py>(
     if let Some((k, _)) = given.iter().next() {
         return Err(PyValueError::new_err(format!("unknown parameter '{k}'")));
     }
-    let limits = Limits { time_limit: time_limit.map(Duration::from_secs_f64), max_iterations };
+    let time_limit = time_limit.map(|t| duration("time_limit", t)).transpose()?;
+    let limits = Limits { time_limit, max_iterations };
     let p = &problem.inner;
     let mut raised: Option<PyErr> = None;
     let out: SolveOutput = py.detach(|| {

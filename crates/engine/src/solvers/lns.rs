@@ -27,7 +27,7 @@
 
 use super::plan::{earliest_start_plan, Incremental, Plan, Regroup};
 use super::sampling::seeded;
-use super::{Limits, Observer, Progress, SolveOutput, REPORT_INTERVAL};
+use super::{within, Limits, Observer, Progress, SolveOutput, REPORT_INTERVAL};
 use crate::evaluate::Cost;
 use crate::problem::{distance, Problem};
 use crate::solution::Solution;
@@ -77,9 +77,12 @@ impl Default for LnsParams {
 
 impl LnsParams {
     pub fn validate(&self) -> Result<(), String> {
-        if self.chains == 0 {
-            return Err("chains: must be at least 1".into());
-        }
+        // Upper ends keep memory (a plan per chain, `ruin_size` neighbours per mission) bounded.
+        within("chains", self.chains, 1, 256)?;
+        within("threads", self.threads, 0, 256)?;
+        within("ruin_size", self.ruin_size, 2, 1000)?;
+        within("ruin_candidates", self.ruin_candidates, 1, 100_000)?;
+        within("regroup_window", self.regroup_window, 1, 1_000_000)?;
         if self.sync_every == 0 {
             return Err("sync_every: must be at least 1".into());
         }
@@ -88,17 +91,8 @@ impl LnsParams {
                 return Err(format!("{name}: must be a positive number, got {v}"));
             }
         }
-        if self.ruin_size < 2 {
-            return Err("ruin_size: must be at least 2".into());
-        }
         if !(0.0..=1.0).contains(&self.ruin_rate) {
             return Err(format!("ruin_rate: must be in [0, 1], got {}", self.ruin_rate));
-        }
-        if self.regroup_window == 0 {
-            return Err("regroup_window: must be at least 1".into());
-        }
-        if self.ruin_candidates == 0 {
-            return Err("ruin_candidates: must be at least 1".into());
         }
         Ok(())
     }
@@ -107,7 +101,7 @@ impl LnsParams {
         if self.iterations > 0 {
             self.iterations
         } else {
-            (5000 * m as u64).max(500_000)
+            (5000u64.saturating_mul(m as u64)).max(500_000)
         }
     }
 }
@@ -467,8 +461,98 @@ fn move_within(order: &mut [usize], from: usize, to: usize) {
     }
 }
 
-/// Each mission's nearest other missions by pickup distance (for related removal).
+/// Each mission's `k` nearest other missions by pickup distance (ties to the lower index), for
+/// related removal: a uniform grid of about two pickups per cell, searched ring by ring until
+/// no unseen pickup can be nearer than the `k`-th found (about O(m k log k) on spread points).
 fn pickup_neighbours(p: &Problem, k: usize) -> Vec<Vec<usize>> {
+    let x = p.pickups();
+    let m = x.len();
+    let k = k.min(m.saturating_sub(1));
+    let grid = Grid::new(x);
+    let by_distance = |a: &(f64, usize), b: &(f64, usize)| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1));
+    let mut found: Vec<(f64, usize)> = Vec::new();
+    (0..m)
+        .map(|i| {
+            found.clear();
+            let (cx, cy) = grid.cell(x[i]);
+            for ring in 0.. {
+                grid.ring(cx, cy, ring, |j| {
+                    if j != i {
+                        found.push((distance(x[i], x[j]), j));
+                    }
+                });
+                // Every pickup outside the rings so far is at least `ring * side` away.
+                if found.len() >= k {
+                    found.sort_unstable_by(by_distance);
+                    found.truncate(k);
+                    if k == 0 || found[k - 1].0 < ring as f64 * grid.side || ring > grid.cells {
+                        break;
+                    }
+                }
+                if ring > grid.cells {
+                    break;
+                }
+            }
+            found.sort_unstable_by(by_distance);
+            found.iter().take(k).map(|e| e.1).collect()
+        })
+        .collect()
+}
+
+/// Points bucketed in a `cells x cells` grid of squares of side `side`.
+struct Grid {
+    origin: [f64; 2],
+    side: f64,
+    cells: usize,
+    buckets: Vec<Vec<usize>>,
+}
+
+impl Grid {
+    fn new(points: &[[f64; 2]]) -> Self {
+        let (mut lo, mut hi) = ([f64::INFINITY; 2], [f64::NEG_INFINITY; 2]);
+        for q in points {
+            for a in 0..2 {
+                lo[a] = lo[a].min(q[a]);
+                hi[a] = hi[a].max(q[a]);
+            }
+        }
+        let cells = ((points.len() as f64 / 2.0).sqrt().ceil() as usize).clamp(1, 4096);
+        let extent = (hi[0] - lo[0]).max(hi[1] - lo[1]);
+        let side = if extent > 0.0 { extent / cells as f64 } else { 1.0 };
+        let mut grid = Grid { origin: lo, side, cells, buckets: vec![Vec::new(); cells * cells] };
+        for (j, &q) in points.iter().enumerate() {
+            let (cx, cy) = grid.cell(q);
+            grid.buckets[cy * cells + cx].push(j);
+        }
+        grid
+    }
+
+    fn cell(&self, q: [f64; 2]) -> (usize, usize) {
+        // Coordinates are finite and inside the box, so the casts only truncate.
+        let at = |a: usize| (((q[a] - self.origin[a]) / self.side) as usize).min(self.cells - 1);
+        (at(0), at(1))
+    }
+
+    /// Calls `f` with every point in the cells at Chebyshev distance exactly `ring` from `(cx, cy)`.
+    fn ring(&self, cx: usize, cy: usize, ring: usize, mut f: impl FnMut(usize)) {
+        let (cx, cy, r, n) = (cx as i64, cy as i64, ring as i64, self.cells as i64);
+        for y in (cy - r).max(0)..=(cy + r).min(n - 1) {
+            let edge = y == cy - r || y == cy + r;
+            let step = if edge || r == 0 { 1 } else { 2 * r };
+            let mut x = cx - r;
+            while x <= cx + r {
+                if (0..n).contains(&x) {
+                    self.buckets[(y * n + x) as usize].iter().for_each(|&j| f(j));
+                }
+                x += step;
+            }
+        }
+    }
+}
+
+/// The neighbours as first computed, by sorting all others (for tests).
+#[cfg(test)]
+fn pickup_neighbours_by_sorting(p: &Problem, k: usize) -> Vec<Vec<usize>> {
     let m = p.num_missions();
     let x = p.pickups();
     (0..m)
@@ -492,13 +576,30 @@ pub fn solve(
     let start = Instant::now();
     let m = problem.num_missions();
     let planned = limits.max_iterations.or(if limits.time_limit.is_none() { Some(params.budget(m)) } else { None });
-    let initial = earliest_start_plan(problem);
+    let mut reporter = observer.map(|observer| Reporter { observer, last: start });
+    // The construction reports (with no plan yet: J infinite) and honours the limits too, so
+    // a large instance shows progress and stops on time.
+    let mut halted = false;
+    let initial = earliest_start_plan(problem, &mut || {
+        let now = Instant::now();
+        if limits.time_limit.is_some_and(|t| now - start >= t) {
+            halted = true;
+        } else if let Some(Reporter { observer, last }) = reporter.as_mut() {
+            if now - *last >= REPORT_INTERVAL {
+                *last = now;
+                let progress = Progress { iteration: 0, planned, elapsed: (now - start).as_secs_f64(), best_cost: f64::INFINITY };
+                halted = !observer(&progress);
+            }
+        }
+        !halted
+    });
     let mut inc = Incremental::new(problem, mu);
     let plan = inc.plan(problem, initial.clone());
     let first = (initial, plan.cost, plan.j);
     let mut history = vec![(0, start.elapsed().as_secs_f64(), plan.j)];
-    if m == 0 {
-        return SolveOutput { solution: first.0, cost: first.1, iterations: 0, elapsed: start.elapsed().as_secs_f64(), history, stopped_early: false };
+    if m == 0 || halted {
+        let elapsed = start.elapsed().as_secs_f64();
+        return SolveOutput { solution: first.0, cost: first.1, iterations: 0, elapsed, history, stopped_early: halted };
     }
     let neighbours = pickup_neighbours(problem, params.ruin_size);
     let slot_mission: Vec<usize> = (0..m).flat_map(|i| std::iter::repeat_n(i, problem.required(i))).collect();
@@ -537,7 +638,6 @@ pub fn solve(
     let threads = if params.threads == 0 { params.chains.min(cores) } else { params.threads.min(params.chains) };
     let mut done = 0u64;
     let per_chain = params.sync_every;
-    let mut reporter = observer.map(|observer| Reporter { observer, last: start });
     loop {
         if shared.stop.load(Ordering::Relaxed) || planned.is_some_and(|p| done >= p) {
             break;
@@ -629,10 +729,40 @@ mod tests {
             check(&p, &out.solution).unwrap();
             let exact = Evaluator::new(&p).cost(&p, &out.solution.order, &out.solution.groups);
             assert_eq!(exact, out.cost, "n={n} m={m}");
-            let start = earliest_start_plan(&p);
+            let start = earliest_start_plan(&p, &mut || true);
             let first = Evaluator::new(&p).cost(&p, &start.order, &start.groups);
             assert!(out.cost.scalar(0.2) <= first.scalar(0.2));
             assert_eq!(out.iterations, 20_000);
+        }
+    }
+
+    #[test]
+    fn the_heap_construction_makes_the_scan_s_plan() {
+        use super::super::plan::earliest_start_plan_by_scan;
+        for (n, m, seed) in [(4, 30, 1), (3, 12, 2), (6, 80, 3), (1, 5, 4), (10, 120, 5), (2, 0, 6)] {
+            let p = instance(n, m, seed);
+            assert_eq!(earliest_start_plan(&p, &mut || true), earliest_start_plan_by_scan(&p), "n={n} m={m}");
+        }
+        // Everything at one point: every start ties, and the tie rules decide alone.
+        let p = Problem::new(vec![[1.0, 1.0]; 3], vec![[1.0, 1.0]; 7], vec![[1.0, 1.0]; 7], vec![1.0, 2.0, 3.0, 1.0, 2.0, 1.0, 3.0], 1.0, 0.5, 0.0, 0.0).unwrap();
+        assert_eq!(earliest_start_plan(&p, &mut || true), earliest_start_plan_by_scan(&p));
+    }
+
+    #[test]
+    fn grid_neighbours_are_the_nearest() {
+        for (n, m, seed) in [(2, 1, 1), (2, 2, 2), (3, 40, 3), (3, 300, 4)] {
+            let p = instance(n, m, seed);
+            for k in [1, 3, 8, 50] {
+                assert_eq!(pickup_neighbours(&p, k), pickup_neighbours_by_sorting(&p, k), "m={m} k={k}");
+            }
+        }
+        // All pickups at one point, or on a line, or in two far clusters.
+        for pts in [vec![[1.0, 1.0]; 9], (0..20).map(|i| [f64::from(i), 0.0]).collect(), (0..20).map(|i| [f64::from(i % 2) * 1e6, f64::from(i) * 1e-3]).collect::<Vec<_>>()] {
+            let m = pts.len();
+            let p = Problem::new(vec![[0.0, 0.0]], pts.clone(), pts, vec![1.0; m], 1.0, 0.5, 0.0, 0.0).unwrap();
+            for k in [1, 4, 30] {
+                assert_eq!(pickup_neighbours(&p, k), pickup_neighbours_by_sorting(&p, k), "k={k}");
+            }
         }
     }
 

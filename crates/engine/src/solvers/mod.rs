@@ -31,6 +31,15 @@ pub struct Progress {
 /// the best solution found so far).
 pub type Observer<'a> = dyn FnMut(&Progress) -> bool + 'a;
 
+/// A parameter check: `value` in `lo..=hi`, or a message naming `name`.
+pub(crate) fn within(name: &str, value: usize, lo: usize, hi: usize) -> Result<(), String> {
+    if (lo..=hi).contains(&value) {
+        Ok(())
+    } else {
+        Err(format!("{name}: must be an integer in [{lo}, {hi}], got {value}"))
+    }
+}
+
 pub(crate) const REPORT_INTERVAL: Duration = Duration::from_millis(100);
 
 /// The best solution a solver found and how it got there.

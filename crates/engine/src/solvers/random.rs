@@ -13,6 +13,12 @@ pub struct RandomParams {
     pub population: usize,
 }
 
+impl RandomParams {
+    pub fn validate(&self) -> Result<(), String> {
+        super::within("population", self.population, 1, usize::MAX)
+    }
+}
+
 impl Default for RandomParams {
     fn default() -> Self {
         RandomParams { population: 50 }

@@ -27,7 +27,7 @@
 //! `3 * (200 + 500) = 2100` iterations.
 
 use super::sampling::{random_order, seeded, GroupSampler};
-use super::{Limits, Observer, Run, SolveOutput};
+use super::{within, Limits, Observer, Run, SolveOutput};
 use crate::evaluate::{Cost, Evaluator};
 use crate::problem::Problem;
 use crate::solution::Solution;
@@ -86,17 +86,20 @@ impl SagaParams {
         if !(self.start_temperature > 0.0 && self.start_temperature.is_finite()) {
             return Err(format!("start_temperature: must be positive, got {}", self.start_temperature));
         }
-        if self.population < 2 {
-            return Err("population: must be at least 2".into());
-        }
-        if self.children_per_pair == 0 || self.sa_elite == 0 {
-            return Err("children_per_pair and sa_elite: must be at least 1".into());
+        // Upper ends keep the population's memory (population x slots drones) and the iteration
+        // count within what a machine and a u64 hold.
+        within("population", self.population, 2, 10_000)?;
+        within("children_per_pair", self.children_per_pair, 1, 100)?;
+        within("sa_elite", self.sa_elite, 1, self.population)?;
+        for (name, v) in [("ga_iterations", self.ga_iterations), ("sa_iterations", self.sa_iterations), ("alternations", self.alternations)] {
+            within(name, v, 0, 1_000_000_000)?;
         }
         Ok(())
     }
 
     pub fn planned_iterations(&self) -> u64 {
-        (self.alternations * (self.ga_iterations + self.sa_iterations)) as u64
+        // Each factor is at most 1e9 (see `validate`), so this cannot overflow.
+        (self.alternations as u64).saturating_mul(self.ga_iterations as u64 + self.sa_iterations as u64)
     }
 }
 
