@@ -44,7 +44,7 @@ def _bad(mutate):
 
 @pytest.mark.parametrize("mutate, message", [
     (lambda d: d["missions"][0].pop("weight"), r"missions\[0\]\.weight: missing"),
-    (lambda d: d["missions"][0].update(weight=-1), r"missions\[0\]\.weight: must be a positive"),
+    (lambda d: d["missions"][0].update(weight=-1), r"missions\[0\]\.weight: must be a number in \[1e-9, 1e12\]"),
     (lambda d: d["missions"][0].update(weight=3), r"missions\[0\]: weight 3 needs 3 drones but only 2"),
     (lambda d: d["drones"][1].update(depot=[1.0]), r"drones\[1\]\.depot: must be a list"),
     (lambda d: d["drones"][0].update(depot=[float("nan"), 1.0]), r"drones\[0\]\.depot\[0\]: must be finite"),
@@ -73,7 +73,7 @@ def test_solution_files(tmp_path):
     with pytest.raises(SolutionError, match="mission 0: needs 2 drones, got 1"):
         read_solution(tmp_path / "bad.json", p)
     (tmp_path / "neg.json").write_text(json.dumps({"order": [-1], "drones": [[1, 0]]}))
-    with pytest.raises(SolutionError, match="order: indices must be non-negative"):
+    with pytest.raises(SolutionError, match=r"order\[0\]: -1 is not an index"):
         read_solution(tmp_path / "neg.json", p)
 
 

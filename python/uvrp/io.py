@@ -6,6 +6,8 @@ from __future__ import annotations
 import json
 import math
 import os
+import stat
+import sys
 import tempfile
 from collections.abc import Mapping
 from pathlib import Path
@@ -20,7 +22,13 @@ SOLUTION_FORMAT = "uvrp-solution/1"
 _PROBLEM_KEYS = {"format", "capacity", "speed", "pickup_time", "dropoff_time", "drones", "missions"}
 
 
-def load_json(path: str | os.PathLike[str]) -> Any:
+#: Deepest nesting of arrays and objects a file may have (uvrp's own files need 4).
+MAX_DEPTH = 64
+
+
+def load_json(path: str | os.PathLike[str], err: type[UvrpError] = UvrpError) -> Any:
+    """Reads a JSON file that is strict JSON (no NaN or Infinity, which Python's parser would
+    accept) and sane: nested at most `MAX_DEPTH` deep, every number a finite float."""
     path = Path(path)
     try:
         text = path.read_text(encoding="utf-8")
@@ -30,28 +38,120 @@ def load_json(path: str | os.PathLike[str]) -> Any:
         raise UvrpError(f"{path}: is a directory, not a file") from None
     except (OSError, UnicodeDecodeError) as e:
         raise UvrpError(f"{path}: cannot be read ({e})") from None
+    _check_depth(text, path)
     try:
-        return json.loads(text)
+        data = json.loads(text)
     except json.JSONDecodeError as e:
         raise UvrpError(f"{path}: not valid JSON (line {e.lineno}, column {e.colno}: {e.msg})") from None
+    except RecursionError:
+        raise UvrpError(f"{path}: nested too deeply") from None
+    except ValueError:  # an integer of thousands of digits
+        raise UvrpError(f"{path}: not valid JSON (a number is too long)") from None
+    _check_numbers(data, path, err)
+    return data
+
+
+def _check_depth(text: str, path: Path) -> None:
+    """Refuses deep nesting before parsing it (the parser would recurse into it). Brackets
+    inside strings are counted too, which only ever over-estimates the depth of odd files."""
+    depth = 0
+    for ch in text:
+        if ch in "[{":
+            depth += 1
+            if depth > MAX_DEPTH:
+                break
+        elif ch in "]}":
+            depth -= 1
+    else:
+        return
+    # Strings may hold brackets: measure exactly before refusing.
+    if _exact_depth(text) > MAX_DEPTH:
+        raise UvrpError(f"{path}: nested more than {MAX_DEPTH} levels deep")
+
+
+def _exact_depth(text: str) -> int:
+    depth = deepest = 0
+    in_string = escaped = False
+    for ch in text:
+        if in_string:
+            if escaped:
+                escaped = False
+            elif ch == "\\":
+                escaped = True
+            elif ch == '"':
+                in_string = False
+        elif ch == '"':
+            in_string = True
+        elif ch in "[{":
+            depth += 1
+            deepest = max(deepest, depth)
+        elif ch in "]}":
+            depth -= 1
+    return deepest
+
+
+def _check_numbers(data: Any, path: Path, err: type[UvrpError]) -> None:
+    """Every number in the document is finite (Python's parser accepts NaN and Infinity, which
+    are not JSON) and fits a float (an integer of 400 digits does not)."""
+    stack = [(data, "")]
+    while stack:
+        value, where = stack.pop()
+        if isinstance(value, dict):
+            stack.extend((v, f"{where}.{k}" if where else str(k)) for k, v in value.items())
+        elif isinstance(value, list):
+            stack.extend((v, f"{where}[{j}]") for j, v in enumerate(value))
+        elif isinstance(value, float) and not math.isfinite(value):
+            raise err(f"{path}: {where or 'value'}: must be finite, got {value} (not valid JSON)")
+        elif isinstance(value, int) and not isinstance(value, bool) and abs(value) > _LARGEST_FLOAT:
+            raise err(f"{path}: {where or 'value'}: the number is too large for a float")
+
+
+_LARGEST_FLOAT = int(sys.float_info.max)
 
 
 def write_bytes(path: str | os.PathLike[str], data: bytes) -> Path:
-    """Writes `data` to a temporary file beside `path`, then renames it into place, so the
-    file is either the old one or the whole new one."""
+    """Writes `data` so that a reader sees the old file or the whole new one, never a part.
+
+    A regular file (or a new one) is written to a temporary name beside it and renamed into
+    place, keeping an existing file's permission bits; a symbolic link is followed, so the link
+    stays and its target is replaced that way. Anything else that exists (a device such as
+    /dev/null or /dev/stdout, a FIFO) is written into directly, since it cannot be replaced.
+    """
     path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
+    target = Path(os.path.realpath(path)) if path.is_symlink() else path
     try:
+        mode = target.stat().st_mode
+    except FileNotFoundError:
+        mode = None
+    except OSError as e:
+        raise UvrpError(f"{path}: cannot be written ({e.strerror or e})") from None
+    if mode is not None and stat.S_ISDIR(mode):
+        raise UvrpError(f"{path}: is a directory, not a file")
+    if mode is not None and not stat.S_ISREG(mode):
+        with open(target, "wb") as f:
+            f.write(data)
+        return path
+    target.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(dir=target.parent, prefix=f".{target.name}.", suffix=".tmp")
+    try:
+        # mkstemp makes the file private (0600): give it the old file's bits, or what a new
+        # file would get under the umask.
+        os.fchmod(fd, stat.S_IMODE(mode) if mode is not None else 0o666 & ~_umask())
         with os.fdopen(fd, "wb") as f:
             f.write(data)
             f.flush()
             os.fsync(f.fileno())
-        os.replace(tmp, path)
+        os.replace(tmp, target)
     except BaseException:
         os.unlink(tmp)
         raise
     return path
+
+
+def _umask() -> int:
+    mask = os.umask(0)
+    os.umask(mask)
+    return mask
 
 
 def write_text(path: str | os.PathLike[str], text: str) -> Path:
@@ -65,10 +165,23 @@ def write_json(path: str | os.PathLike[str], data: Any) -> Path:
 
 def _number(value: Any, where: str, err: type[UvrpError]) -> float:
     if isinstance(value, bool) or not isinstance(value, (int, float)):
-        raise err(f"{where}: must be a number, got {json.dumps(value)}")
-    if not math.isfinite(value):
+        raise err(f"{where}: must be a number, got {_shown(value)}")
+    try:
+        number = float(value)
+    except OverflowError:
+        raise err(f"{where}: the number is too large for a float") from None
+    if not math.isfinite(number):
         raise err(f"{where}: must be finite, got {value}")
-    return float(value)
+    return number
+
+
+def _shown(value: Any) -> str:
+    """A value as the user wrote it, cut short so that an error stays one line."""
+    try:
+        text = json.dumps(value)
+    except (TypeError, ValueError):
+        text = repr(value)
+    return text if len(text) <= 60 else text[:57] + "..."
 
 
 def _point(value: Any, where: str) -> tuple[float, float]:
@@ -142,7 +255,7 @@ def problem_to_dict(problem: Problem) -> dict[str, Any]:
 
 
 def read_problem(path: str | os.PathLike[str]) -> Problem:
-    data = load_json(path)
+    data = load_json(path, ProblemError)
     try:
         return problem_from_dict(data)
     except UvrpError as e:
@@ -156,8 +269,9 @@ def write_problem(path: str | os.PathLike[str], problem: Problem) -> Path:
 def _index_list(value: Any, where: str) -> list[int]:
     if not isinstance(value, list) or not all(isinstance(x, int) and not isinstance(x, bool) for x in value):
         raise SolutionError(f"{where}: must be a list of integer indices")
-    if any(x < 0 for x in value):
-        raise SolutionError(f"{where}: indices must be non-negative")
+    for j, x in enumerate(value):
+        if x < 0 or x >= 2**63:
+            raise SolutionError(f"{where}[{j}]: {_shown(x)} is not an index (indices are 0, 1, 2, ...)")
     return value
 
 
@@ -193,7 +307,7 @@ def solution_to_dict(solution: Solution, objective: Any = None, **extra: Any) ->
 
 
 def read_solution(path: str | os.PathLike[str], problem: Problem | None = None) -> Solution:
-    data = load_json(path)
+    data = load_json(path, SolutionError)
     try:
         return solution_from_dict(data, problem)
     except UvrpError as e:

@@ -22,9 +22,28 @@ def _frozen(extra: Mapping[str, Any] | None) -> Mapping[str, Any]:
     return MappingProxyType(dict(extra or {}))
 
 
-def _point(value: Sequence[float]) -> Point:
-    x, y = value
-    return (float(x), float(y))
+def _float(value: Any, where: str) -> float:
+    """`float(value)` for a real number (not a bool or a string), else `ProblemError`."""
+    if isinstance(value, bool) or not isinstance(value, (int, float)) and not hasattr(value, "__float__"):
+        raise ProblemError(f"{where}: must be a number, got {value!r:.60}")
+    try:
+        return float(value)
+    except (TypeError, ValueError, OverflowError):
+        raise ProblemError(f"{where}: must be a number that fits a float, got {value!r:.60}") from None
+
+
+def _point(value: Sequence[float], where: str) -> Point:
+    try:
+        x, y = value
+    except (TypeError, ValueError):
+        raise ProblemError(f"{where}: must be a pair (x, y) of numbers, got {value!r:.60}") from None
+    return (_float(x, f"{where}[0]"), _float(y, f"{where}[1]"))
+
+
+def _index(value: Any, where: str) -> int:
+    if isinstance(value, bool) or not hasattr(value, "__index__"):
+        raise SolutionError(f"{where}: must be an integer index, got {value!r:.60}")
+    return int(value)
 
 
 @dataclass(frozen=True)
@@ -33,7 +52,7 @@ class Drone:
     extra: Mapping[str, Any] = field(default_factory=dict, compare=False, repr=False)
 
     def __post_init__(self) -> None:
-        object.__setattr__(self, "depot", _point(self.depot))
+        object.__setattr__(self, "depot", _point(self.depot, "depot"))
         object.__setattr__(self, "extra", _frozen(self.extra))
 
     def __reduce__(self) -> tuple[Any, ...]:
@@ -48,9 +67,9 @@ class Mission:
     extra: Mapping[str, Any] = field(default_factory=dict, compare=False, repr=False)
 
     def __post_init__(self) -> None:
-        object.__setattr__(self, "pickup", _point(self.pickup))
-        object.__setattr__(self, "delivery", _point(self.delivery))
-        object.__setattr__(self, "weight", float(self.weight))
+        object.__setattr__(self, "pickup", _point(self.pickup, "pickup"))
+        object.__setattr__(self, "delivery", _point(self.delivery, "delivery"))
+        object.__setattr__(self, "weight", _float(self.weight, "weight"))
         object.__setattr__(self, "extra", _frozen(self.extra))
 
     def __reduce__(self) -> tuple[Any, ...]:
@@ -73,8 +92,12 @@ class Problem:
     def __post_init__(self) -> None:
         object.__setattr__(self, "drones", tuple(self.drones))
         object.__setattr__(self, "missions", tuple(self.missions))
+        for name, kind in (("drones", Drone), ("missions", Mission)):
+            for j, item in enumerate(getattr(self, name)):
+                if not isinstance(item, kind):
+                    raise ProblemError(f"{name}[{j}]: must be a {kind.__name__}, got {type(item).__name__}")
         for name in ("capacity", "speed", "pickup_time", "dropoff_time"):
-            object.__setattr__(self, name, float(getattr(self, name)))
+            object.__setattr__(self, name, _float(getattr(self, name), name))
         object.__setattr__(self, "extra", _frozen(self.extra))
         try:
             engine = _engine.Problem(
@@ -122,8 +145,13 @@ class Solution:
     drones: tuple[tuple[int, ...], ...]
 
     def __post_init__(self) -> None:
-        object.__setattr__(self, "order", tuple(int(i) for i in self.order))
-        object.__setattr__(self, "drones", tuple(tuple(int(k) for k in g) for g in self.drones))
+        try:
+            order = tuple(_index(i, f"order[{j}]") for j, i in enumerate(self.order))
+            drones = tuple(tuple(_index(k, f"drones[{i}][{j}]") for j, k in enumerate(g)) for i, g in enumerate(self.drones))
+        except TypeError:
+            raise SolutionError("order and drones: must be a list of indices and a list of lists of indices") from None
+        object.__setattr__(self, "order", order)
+        object.__setattr__(self, "drones", drones)
 
     def check(self, problem: Problem) -> None:
         """Raises `SolutionError` naming the mission if this does not solve `problem`."""
