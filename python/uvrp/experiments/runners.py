@@ -12,6 +12,8 @@ from collections.abc import Callable, Sequence
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from typing import Any, Protocol, TypeVar
 
+from . import checks
+
 T = TypeVar("T")
 R = TypeVar("R")
 
@@ -38,13 +40,14 @@ class ProcessRunner:
     """Runs tasks on local worker processes (one core each)."""
 
     def __init__(self, workers: int | None = None) -> None:
-        self.workers = workers or os.cpu_count() or 1
+        """`workers`: processes to use (None: one per core)."""
+        self.workers = (os.cpu_count() or 1) if workers is None else checks.count(workers, "workers")
 
     def map(self, fn: Callable[[T], R], tasks: Sequence[T], on_done: Callable[[], None] | None = None) -> list[R]:
         if self.workers == 1 or len(tasks) <= 1:
             return SerialRunner().map(fn, tasks, on_done)
         results: list[Any] = [None] * len(tasks)
-        with ProcessPoolExecutor(max_workers=self.workers) as pool:
+        with ProcessPoolExecutor(max_workers=min(self.workers, len(tasks))) as pool:  # no idle processes
             futures = {pool.submit(fn, t): j for j, t in enumerate(tasks)}
             try:
                 for f in as_completed(futures):

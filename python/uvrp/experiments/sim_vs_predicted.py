@@ -10,15 +10,18 @@ from __future__ import annotations
 
 import csv
 import io
+import math
 from collections.abc import Callable, Sequence
-from dataclasses import asdict, dataclass
+from dataclasses import asdict, dataclass, fields
 from pathlib import Path
 from typing import Any
 
+from ..errors import UvrpError
 from ..generate import generate
-from ..io import write_json, write_text
 from ..solve import solve
 from ..stats import mean_ci
+from ..tables import json_text, write_files
+from . import checks
 from .runners import Runner, default_runner
 from .table2 import derived_seed
 
@@ -55,7 +58,21 @@ def run_trial(t: Trial) -> dict[str, Any]:
     problem = generate("paper", t.drones, t.missions, t.instance_seed, min_depot_separation=DEPOT_SEPARATION_M)
     plan = solve(problem, t.solver, seed=t.seed, params={"threads": 1} if t.solver == "lns" else None)
     report = simulate(problem, plan.solution, SimConfig(**dict(t.sim)), seed=t.seed).report
-    return {"n": t.drones, "m": t.missions, "trial": t.trial, "seed": t.seed, **asdict(report)}
+    row = {"n": t.drones, "m": t.missions, "trial": t.trial, "seed": t.seed, **asdict(report)}
+    # One airborne drone has no separation to anyone (inf), which strict JSON cannot hold.
+    if math.isinf(row["min_separation_m"]):
+        row["min_separation_m"] = None
+    return row
+
+
+def _error(actual: float, predicted: float) -> str:
+    """actual / predicted - 1 as a percentage ('' when nothing was predicted, e.g. all in place)."""
+    return f"{100 * (actual / predicted - 1):+.1f}%" if predicted > 0 else ""
+
+
+def _min_separation(rows: Sequence[dict[str, Any]]) -> str:
+    seps = [r["min_separation_m"] for r in rows if r["min_separation_m"] is not None]
+    return f"{min(seps):.3f}" if seps else "-"
 
 
 @dataclass(frozen=True)
@@ -84,15 +101,15 @@ class SimVsPredicted:
             perr_t = f"{100 * (paper[3][0] / paper[1][0] - 1):+.1f}%" if paper else ""
             delivered = sum(r["delivered"] for r in rs)
             total = sum(r["missions"] for r in rs)
-            minsep = min(r["min_separation_m"] for r in rs)
             rt = sum(r["actual_time_s"] for r in rs) / max(1e-9, sum(r["wall_time_s"] for r in rs))
             lines.append(
                 f"| {size[0]}, {size[1]} | {pd[0]:.1f} ± {pd[1]:.1f} | {ad[0]:.1f} ± {ad[1]:.1f} | "
-                f"{100 * (ad[0] / pd[0] - 1):+.1f}% | {perr_d} | {pt[0]:.1f} ± {pt[1]:.1f} | {at[0]:.1f} ± {at[1]:.1f} | "
-                f"{100 * (at[0] / pt[0] - 1):+.1f}% | {perr_t} | {delivered}/{total} | "
-                f"{sum(r['collisions'] for r in rs)} | {sum(r['deadlock'] for r in rs)} | {minsep:.3f} | "
+                f"{_error(ad[0], pd[0])} | {perr_d} | {pt[0]:.1f} ± {pt[1]:.1f} | {at[0]:.1f} ± {at[1]:.1f} | "
+                f"{_error(at[0], pt[0])} | {perr_t} | {delivered}/{total} | "
+                f"{sum(r['collisions'] for r in rs)} | {sum(r['deadlock'] for r in rs)} | {_min_separation(rs)} | "
                 f"{sum(r['replans'] for r in rs) / len(rs):.0f} | {rt:.0f} |")
-        errors = [r["actual_time_s"] / r["predicted_time_s"] - 1 for r in self.rows if not r["deadlock"]]
+        errors = [r["actual_time_s"] / r["predicted_time_s"] - 1 for r in self.rows
+                  if not r["deadlock"] and r["predicted_time_s"] > 0]
         if errors:
             lines += ["", f"Mean time error over all completed trials: {100 * sum(errors) / len(errors):+.1f}%."]
         return "\n".join(lines) + "\n"
@@ -107,10 +124,13 @@ class SimVsPredicted:
         return buf.getvalue()
 
     def write(self, directory: str | Path) -> list[Path]:
-        d = Path(directory)
-        return [write_text(d / "sim-vs-predicted.md", self.markdown()), write_text(d / "sim-vs-predicted.csv", self.csv()),
-                write_json(d / "sim-vs-predicted.json", {"solver": self.solver, "trials": self.trials,
-                                                         "sizes": [list(s) for s in self.sizes], "rows": list(self.rows)})]
+        """Writes sim-vs-predicted.md, .csv and .json, all rendered before the first is written."""
+        return write_files(directory, {
+            "sim-vs-predicted.md": self.markdown(),
+            "sim-vs-predicted.csv": self.csv(),
+            "sim-vs-predicted.json": json_text({"solver": self.solver, "trials": self.trials,
+                                                "sizes": [list(s) for s in self.sizes], "rows": list(self.rows)}),
+        })
 
 
 def run(
@@ -124,12 +144,24 @@ def run(
     sim: dict[str, Any] | None = None,
 ) -> SimVsPredicted:
     """`sim`: `SimConfig` fields to change for every trial (the defaults otherwise)."""
-    from ..errors import UvrpError
-
-    if trials < 1:
-        raise UvrpError(f"trials: must be at least 1, got {trials}")
-    changes = tuple(sorted((sim or {}).items()))
+    trials, sizes = checks.count(trials, "trials"), checks.sizes(sizes)
+    solver, seed = checks.solver(solver), checks.seed(seed)
+    changes = _sim_changes(sim)
+    for n, m in sizes:  # refuse what the generator refuses (depots too many to spread) before the workers start
+        generate("paper", n, m, derived_seed(seed, n, m), min_depot_separation=DEPOT_SEPARATION_M)
     tasks = [Trial(n, m, t, derived_seed(seed, n, m), derived_seed(seed, n, m, t, 2), solver, changes)
              for n, m in sizes for t in range(trials)]
     rows = (runner or default_runner()).map(run_trial, tasks, on_done)
-    return SimVsPredicted(tuple(rows), tuple(tuple(s) for s in sizes), solver, trials)
+    return SimVsPredicted(tuple(rows), sizes, solver, trials)
+
+
+def _sim_changes(sim: dict[str, Any] | None) -> tuple[tuple[str, Any], ...]:
+    """`sim` as sorted pairs, refusing a field `SimConfig` does not have."""
+    if not sim:
+        return ()
+    from ..sim import SimConfig  # PyBullet: only when asked for
+
+    unknown = sorted(set(sim) - {f.name for f in fields(SimConfig)})
+    if unknown:
+        raise UvrpError(f"sim: SimConfig has no field {unknown[0]!r}")
+    return tuple(sorted(sim.items()))

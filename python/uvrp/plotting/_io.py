@@ -1,4 +1,5 @@
-"""Saving figures atomically, like every other output file."""
+"""Figures are rendered to bytes first and written afterwards, so a figure that fails to draw
+leaves no file behind, and a command that writes several writes all or none of them."""
 
 from __future__ import annotations
 
@@ -8,10 +9,30 @@ from pathlib import Path
 from ..io import write_bytes
 
 
-def save(fig, path: str | Path) -> Path:
+def pyplot():
+    """matplotlib.pyplot on the off-screen Agg backend (no display needed)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    buf = io.BytesIO()
-    fig.savefig(buf, format=Path(path).suffix.lstrip(".") or "png", bbox_inches="tight")
-    plt.close(fig)
-    return write_bytes(path, buf.getvalue())
+    return plt
+
+
+def render(fig, fmt: str = "png") -> bytes:
+    """The figure as an image file's bytes; the figure is closed either way."""
+    try:
+        buf = io.BytesIO()
+        fig.savefig(buf, format=fmt, bbox_inches="tight")
+        return buf.getvalue()
+    finally:
+        pyplot().close(fig)
+
+
+def save(data: bytes, path: str | Path) -> Path:
+    """Writes one rendered figure atomically."""
+    return write_bytes(path, data)
+
+
+def image_format(path: str | Path) -> str:
+    return Path(path).suffix.lstrip(".").lower() or "png"
