@@ -1,31 +1,140 @@
 """The `uvrp` command. Every error is one line on stderr with exit code 2; output files are
-written atomically, so a failed run leaves none half-written."""
+written atomically, so a failed run leaves none half-written. Every option is checked where it
+is parsed (`Option types` below), so nothing out of range reaches the library."""
 
 from __future__ import annotations
 
 import argparse
 import json
+import math
+import signal
 import sys
+from collections.abc import Iterator
+from contextlib import contextmanager
 from pathlib import Path
-from typing import Any
+from typing import Any, NoReturn
 
 from . import __version__
 from .errors import UvrpError
 from .evaluation import DEFAULT_MU, evaluate
-from .generate import PRESETS, generate
+from .generate import MAX_DRONES, MAX_MISSIONS, PRESETS, generate
 from .io import read_problem, read_solution, write_problem, write_solution, problem_to_dict
 from .progress import SimBar, SolverBar, bar
 from .solve import DEFAULT_SOLVER, SOLVERS, solve
 
 
+# ---- Option types: each turns the text into a value in range, or one line saying why not.
+
+MAX_SEED = 2**64 - 1
+MAX_COUNT = 2**64 - 1
+#: Longest time limit (s): about four months; the engine's clock could count far more.
+MAX_TIME_LIMIT_S = 1e7
+MAX_LATENCY_MS = 10_000.0
+
+
+def _integer(lo: int, hi: int) -> Any:
+    def parse(text: str) -> int:
+        try:
+            value = int(text, 10)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"expected an integer, got {text!r:.40}") from None
+        if not lo <= value <= hi:
+            raise argparse.ArgumentTypeError(f"must be an integer in [{lo}, {_big(hi)}], got {text:.40}")
+        return value
+    return parse
+
+
+def _real(lo: float, hi: float, unit: str = "") -> Any:
+    def parse(text: str) -> float:
+        try:
+            value = float(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"expected a number, got {text!r:.40}") from None
+        if not (math.isfinite(value) and lo <= value <= hi):
+            raise argparse.ArgumentTypeError(f"must be a number in [{lo:g}, {hi:g}]{unit}, got {text:.40}")
+        return value
+    return parse
+
+
+def _big(x: int) -> str:
+    return "2**64 - 1" if x == 2**64 - 1 else str(x)
+
+
+def _size(text: str) -> tuple[int, int]:
+    try:
+        n, m = (int(x) for x in text.split(","))
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected N,M such as 4,60, got {text!r:.40}") from None
+    if not (1 <= n <= 10_000 and 1 <= m <= 1_000_000):
+        raise argparse.ArgumentTypeError(f"N,M: need 1 <= N <= 10000 drones and 1 <= M <= 1000000 missions, got {text:.40}")
+    return n, m
+
+
 def _param(text: str) -> tuple[str, Any]:
     key, sep, value = text.partition("=")
     if not sep or not key:
-        raise argparse.ArgumentTypeError(f"expected KEY=VALUE, got {text!r}")
+        raise argparse.ArgumentTypeError(f"expected KEY=VALUE, got {text!r:.40}")
     try:
-        return key, json.loads(value)
-    except json.JSONDecodeError:
+        parsed = json.loads(value)
+    except (json.JSONDecodeError, RecursionError, ValueError):
         return key, value
+    # Values are numbers, booleans or words: no NaN, Infinity, lists or objects.
+    if isinstance(parsed, float) and not math.isfinite(parsed) or isinstance(parsed, (list, dict)):
+        raise argparse.ArgumentTypeError(f"{key}: expected a number, got {value!r:.40}")
+    return key, parsed
+
+
+SEED = _integer(0, MAX_SEED)
+POSITIVE = _integer(1, MAX_COUNT)
+MU = _real(0.0, 1.0)
+TIME_LIMIT = _real(0.0, MAX_TIME_LIMIT_S, " s")
+
+
+class _Parser(argparse.ArgumentParser):
+    """An argparse parser whose errors are one line (no usage block), exit code 2."""
+
+    def error(self, message: str) -> NoReturn:
+        self.exit(2, f"uvrp: error: {message} (see: {self.prog} --help)\n")
+
+
+# ---- Ctrl-C: the first one stops the search and keeps its best plan, a second one aborts.
+
+@contextmanager
+def _first_interrupt_stops() -> Iterator[list[bool]]:
+    """While active, the first SIGINT only sets the flag it yields (`flag[0]`); solvers see it
+    through their progress callback and stop with the best plan so far. The second SIGINT
+    raises KeyboardInterrupt as usual."""
+    flag = [False]
+
+    def handler(signum: int, frame: Any) -> None:
+        if flag[0]:
+            raise KeyboardInterrupt
+        flag[0] = True
+        print("\nuvrp: interrupted: stopping, keeping the best plan so far (Ctrl-C again to abort)",
+              file=sys.stderr, flush=True)
+
+    try:
+        previous = signal.signal(signal.SIGINT, handler)
+    except ValueError:  # not the main thread: leave Ctrl-C alone
+        yield flag
+        return
+    try:
+        yield flag
+    finally:
+        signal.signal(signal.SIGINT, previous)
+
+
+def _json(data: Any) -> str:
+    """Strict JSON: a non-finite number (never expected) becomes null rather than `Infinity`."""
+    def clean(v: Any) -> Any:
+        if isinstance(v, float) and not math.isfinite(v):
+            return None
+        if isinstance(v, dict):
+            return {k: clean(x) for k, x in v.items()}
+        if isinstance(v, (list, tuple)):
+            return [clean(x) for x in v]
+        return v
+    return json.dumps(clean(data), allow_nan=False)
 
 
 def _not_an_input(output: Path | None, *inputs: Path) -> None:
@@ -50,17 +159,27 @@ def cmd_generate(a: argparse.Namespace) -> int:
 def cmd_solve(a: argparse.Namespace) -> int:
     _not_an_input(a.output, a.problem)
     problem = read_problem(a.problem)
-    with bar(f"{a.solver}", None, a.quiet) as b:
+    with _first_interrupt_stops() as interrupted, bar(f"{a.solver}", None, a.quiet) as b:
+        draw = SolverBar(b)
+
+        def progress(p: Any) -> bool:
+            draw(p)
+            return not interrupted[0]
+
         result = solve(problem, a.solver, mu=a.mu, seed=a.seed, time_limit=a.time_limit,
-                       max_iterations=a.max_iterations, params=dict(a.param), progress=SolverBar(b))
+                       max_iterations=a.max_iterations, params=dict(a.param), progress=progress)
+    marks = {"interrupted": True} if interrupted[0] else {}
     if a.output:
-        write_solution(a.output, result.solution, result.objective, solver=a.solver, seed=a.seed)
+        write_solution(a.output, result.solution, result.objective, solver=a.solver, seed=a.seed, **marks)
+    if interrupted[0]:
+        where = f"; wrote it to {a.output}" if a.output else ""
+        print(f"uvrp: interrupted: best plan so far J {result.cost:.2f}{where}", file=sys.stderr)
     if a.json:
-        print(json.dumps({"solver": a.solver, **result.objective.to_dict(), "runtime_s": result.runtime_s,
-                          "iterations": result.iterations, "bound": result.bound.cost, "gap": result.gap}))
+        print(_json({"solver": a.solver, **result.objective.to_dict(), "runtime_s": result.runtime_s,
+                     "iterations": result.iterations, "bound": result.bound.cost, "gap": result.gap, **marks}))
     elif not a.quiet or not a.output:
         print(result.summary())
-    return 0
+    return 130 if interrupted[0] else 0
 
 
 def cmd_evaluate(a: argparse.Namespace) -> int:
@@ -69,7 +188,7 @@ def cmd_evaluate(a: argparse.Namespace) -> int:
     ev = evaluate(problem, solution, a.mu)
     if a.json:
         o = ev.objective
-        print(json.dumps({"distance": o.distance, "time": o.time, "cost": o.cost, "mu": o.mu}))
+        print(_json({"distance": o.distance, "time": o.time, "cost": o.cost, "mu": o.mu}))
     else:
         print(ev.summary())
     return 0
@@ -79,7 +198,7 @@ def cmd_table2(a: argparse.Namespace) -> int:
     from .experiments import table2
     from .experiments.runners import ProcessRunner
 
-    sizes = table2.SIZES if not a.sizes else tuple(_size(s) for s in a.sizes)
+    sizes = table2.SIZES if not a.sizes else tuple(a.sizes)
     todo = a.instances * len(sizes)
     with bar("table2 instances", todo, a.quiet, unit="inst") as b:
         result = table2.run(a.instances, sizes, seed=a.seed, mu=a.mu, runner=ProcessRunner(a.workers),
@@ -110,8 +229,6 @@ def cmd_simulate(a: argparse.Namespace) -> int:
     _not_an_input(log, a.problem, a.solution)
     problem = read_problem(a.problem)
     solution = read_solution(a.solution, problem)
-    if not a.latency_ms >= 0:
-        raise UvrpError(f"--latency-ms: must be non-negative, got {a.latency_ms}")
     cfg = SimConfig(latency_s=a.latency_ms / 1000.0, gui=a.gui)
     with bar("simulating", None, a.quiet, unit="s") as b:
         result = simulate(problem, solution, cfg, seed=a.seed, progress=SimBar(b))
@@ -126,7 +243,7 @@ def cmd_sim_vs_predicted(a: argparse.Namespace) -> int:
     from .experiments import sim_vs_predicted as svp
     from .experiments.runners import ProcessRunner
 
-    sizes = svp.SIZES if not a.sizes else tuple(_size(s) for s in a.sizes)
+    sizes = svp.SIZES if not a.sizes else tuple(a.sizes)
     if a.solver not in SOLVERS or a.solver == "exact":
         raise UvrpError(f"--solver: unknown or unsuitable solver {a.solver!r}")
     with bar("trials", a.trials * len(sizes), a.quiet, unit="trial") as b:
@@ -174,14 +291,6 @@ def _report(result: Any, a: argparse.Namespace) -> int:
     return 0
 
 
-def _size(text: str) -> tuple[int, int]:
-    try:
-        n, m = (int(x) for x in text.split(","))
-    except ValueError:
-        raise UvrpError(f"--sizes: expected N,M such as 4,60, got {text!r}") from None
-    return n, m
-
-
 def cmd_demo(a: argparse.Namespace) -> int:
     from . import demo
 
@@ -190,25 +299,25 @@ def cmd_demo(a: argparse.Namespace) -> int:
 
 
 def build_parser() -> argparse.ArgumentParser:
-    p = argparse.ArgumentParser(prog="uvrp", description="Collaborative payload transport with drone swarms.")
+    p = _Parser(prog="uvrp", description="Collaborative payload transport with drone swarms.")
     p.add_argument("--version", action="version", version=f"uvrp {__version__}")
-    sub = p.add_subparsers(dest="command", required=True, metavar="COMMAND")
+    sub = p.add_subparsers(dest="command", required=True, metavar="COMMAND", parser_class=_Parser)
 
     def common(q: argparse.ArgumentParser) -> None:
         q.add_argument("--quiet", "-q", action="store_true", help="no progress output")
 
     def experiment_common(q: argparse.ArgumentParser, output: str) -> None:
-        q.add_argument("--seed", type=int, default=0)
-        q.add_argument("--workers", type=int, default=None, help="worker processes (default: all cores)")
+        q.add_argument("--seed", type=SEED, default=0)
+        q.add_argument("--workers", type=_integer(1, 1024), default=None, help="worker processes (default: all cores)")
         q.add_argument("-o", "--output", type=Path, default=Path(output))
         common(q)
 
     g = sub.add_parser("generate", help="generate a random instance")
     g.add_argument("--preset", choices=PRESETS, default="paper")
-    g.add_argument("--drones", "-n", type=int, default=4)
-    g.add_argument("--missions", "-m", type=int, default=60)
-    g.add_argument("--seed", type=int, default=0)
-    g.add_argument("--min-depot-separation", type=float, default=0.0, metavar="M",
+    g.add_argument("--drones", "-n", type=_integer(1, MAX_DRONES), default=4)
+    g.add_argument("--missions", "-m", type=_integer(0, MAX_MISSIONS), default=60)
+    g.add_argument("--seed", type=SEED, default=0)
+    g.add_argument("--min-depot-separation", type=_real(0.0, 8.0, " m"), default=0.0, metavar="M",
                    help="keep depots at least M metres apart (for simulation and flight)")
     g.add_argument("-o", "--output", type=Path, help="problem file to write (default: print JSON)")
     common(g)
@@ -217,10 +326,11 @@ def build_parser() -> argparse.ArgumentParser:
     s = sub.add_parser("solve", help="solve a problem file")
     s.add_argument("problem", type=Path)
     s.add_argument("--solver", choices=SOLVERS, default=DEFAULT_SOLVER)
-    s.add_argument("--mu", type=float, default=DEFAULT_MU, help="weight of J_dist in J (default 0.2)")
-    s.add_argument("--seed", type=int, default=0)
-    s.add_argument("--time-limit", type=float, metavar="SEC")
-    s.add_argument("--max-iterations", type=int, metavar="N")
+    s.add_argument("--mu", type=MU, default=DEFAULT_MU, help="weight of J_dist in J (default 0.2)")
+    s.add_argument("--seed", type=SEED, default=0)
+    s.add_argument("--time-limit", type=TIME_LIMIT, metavar="SEC",
+                   help="wall-clock limit for the whole call, bound included")
+    s.add_argument("--max-iterations", type=POSITIVE, metavar="N")
     s.add_argument("--param", type=_param, action="append", default=[], metavar="KEY=VALUE",
                    help="solver parameter, e.g. --param ga_iterations=100 (repeatable)")
     s.add_argument("-o", "--output", type=Path, help="solution file to write")
@@ -231,32 +341,32 @@ def build_parser() -> argparse.ArgumentParser:
     e = sub.add_parser("evaluate", help="evaluate a solution exactly")
     e.add_argument("problem", type=Path)
     e.add_argument("solution", type=Path)
-    e.add_argument("--mu", type=float, default=DEFAULT_MU)
+    e.add_argument("--mu", type=MU, default=DEFAULT_MU)
     e.add_argument("--json", action="store_true")
     e.set_defaults(func=cmd_evaluate)
 
     x = sub.add_parser("experiment", help="the paper's experiments")
-    xs = x.add_subparsers(dest="experiment", required=True, metavar="EXPERIMENT")
+    xs = x.add_subparsers(dest="experiment", required=True, metavar="EXPERIMENT", parser_class=_Parser)
     t = xs.add_parser("table2", help="SAGA against random assignment (the paper's table)")
-    t.add_argument("--instances", "-k", type=int, default=100)
-    t.add_argument("--sizes", nargs="+", metavar="N,M", help="sizes to run (default: the paper's seven)")
-    t.add_argument("--mu", type=float, default=DEFAULT_MU)
+    t.add_argument("--instances", "-k", type=_integer(1, 1_000_000), default=100)
+    t.add_argument("--sizes", nargs="+", type=_size, metavar="N,M", help="sizes to run (default: the paper's seven)")
+    t.add_argument("--mu", type=MU, default=DEFAULT_MU)
     experiment_common(t, "results/table2")
     t.set_defaults(func=cmd_table2)
 
     pa = xs.add_parser("pareto", help="the paper's Pareto-frontier sweep over mu")
-    pa.add_argument("--runs", "-r", type=int, default=20, help="runs per mu and solver (the paper: 800)")
-    pa.add_argument("--mus", type=float, nargs="+", default=[0.15, 0.30, 0.45, 0.60, 0.75, 0.90])
+    pa.add_argument("--runs", "-r", type=_integer(1, 1_000_000), default=20, help="runs per mu and solver (the paper: 800)")
+    pa.add_argument("--mus", type=MU, nargs="+", default=[0.15, 0.30, 0.45, 0.60, 0.75, 0.90])
     pa.add_argument("--solvers", nargs="+", default=["saga", DEFAULT_SOLVER])
-    pa.add_argument("--drones", "-n", type=int, default=4)
-    pa.add_argument("--missions", "-m", type=int, default=100)
-    pa.add_argument("--instance-seed", type=int, default=0)
+    pa.add_argument("--drones", "-n", type=_integer(1, 10_000), default=4)
+    pa.add_argument("--missions", "-m", type=_integer(1, 1_000_000), default=100)
+    pa.add_argument("--instance-seed", type=SEED, default=0)
     experiment_common(pa, "results/pareto")
     pa.set_defaults(func=cmd_pareto)
 
     sv = xs.add_parser("sim-vs-predicted", help="the paper's predicted-against-simulated table")
-    sv.add_argument("--trials", "-t", type=int, default=5, help="trials per size (the paper: 50)")
-    sv.add_argument("--sizes", nargs="+", metavar="N,M", help="sizes (default: 3,15 4,20 5,25 5,30)")
+    sv.add_argument("--trials", "-t", type=_integer(1, 1_000_000), default=5, help="trials per size (the paper: 50)")
+    sv.add_argument("--sizes", nargs="+", type=_size, metavar="N,M", help="sizes (default: 3,15 4,20 5,25 5,30)")
     sv.add_argument("--solver", default="saga", help="planner of each trial (the paper: saga)")
     experiment_common(sv, "results/sim-vs-predicted")
     sv.set_defaults(func=cmd_sim_vs_predicted)
@@ -265,8 +375,9 @@ def build_parser() -> argparse.ArgumentParser:
     sm.add_argument("problem", type=Path)
     sm.add_argument("solution", type=Path)
     sm.add_argument("--log", type=Path, help="JSON log to write (default: SOLUTION.simlog.json)")
-    sm.add_argument("--latency-ms", type=float, default=3.94, help="message bus latency (default 3.94 ms)")
-    sm.add_argument("--seed", type=int, default=0)
+    sm.add_argument("--latency-ms", type=_real(0.0, MAX_LATENCY_MS, " ms"), default=3.94,
+                    help="message bus latency (default 3.94 ms)")
+    sm.add_argument("--seed", type=SEED, default=0)
     sm.add_argument("--gui", action="store_true", help="open PyBullet's window")
     common(sm)
     sm.set_defaults(func=cmd_simulate)
@@ -284,7 +395,7 @@ def build_parser() -> argparse.ArgumentParser:
 
     d = sub.add_parser("demo", help="generate, solve and compare on the embedded default")
     d.add_argument("-o", "--output", type=Path, default=Path("uvrp-demo"))
-    d.add_argument("--seed", type=int, default=0)
+    d.add_argument("--seed", type=SEED, default=0)
     common(d)
     d.set_defaults(func=cmd_demo)
     return p
@@ -299,6 +410,9 @@ def main(argv: list[str] | None = None) -> int:
         return 2
     except OSError as e:
         print(f"uvrp: error: {e.filename or ''}: {e.strerror or e}", file=sys.stderr)
+        return 2
+    except MemoryError:
+        print("uvrp: error: out of memory (the instance or an option is too large for this machine)", file=sys.stderr)
         return 2
     except KeyboardInterrupt:
         print("uvrp: interrupted", file=sys.stderr)

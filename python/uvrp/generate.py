@@ -10,6 +10,12 @@ from .model import Drone, Mission, Problem
 
 PRESETS = ("paper",)
 
+#: What the generator makes at most (memory, not the model, sets these).
+MAX_DRONES = 100_000
+MAX_MISSIONS = 10_000_000
+#: Seeds are unsigned 64-bit integers everywhere in uvrp.
+MAX_SEED = 2**64 - 1
+
 #: The paper preset's constants.
 PAPER_WORKSPACE_M = 4.0
 PAPER_DISTANCE_MEAN_M = 2.0
@@ -28,14 +34,13 @@ def generate(preset: str = "paper", drones: int = 4, missions: int = 60, seed: i
     """
     if preset not in PRESETS:
         raise UvrpError(f"preset: unknown preset {preset!r} (known: {', '.join(PRESETS)})")
-    if drones < 1:
-        raise UvrpError(f"drones: must be at least 1, got {drones}")
-    if missions < 0:
-        raise UvrpError(f"missions: must be non-negative, got {missions}")
-    if seed < 0:
-        raise UvrpError(f"seed: must be non-negative, got {seed}")
-    if not (min_depot_separation >= 0.0):
-        raise UvrpError(f"min_depot_separation: must be a non-negative distance, got {min_depot_separation}")
+    check_int("drones", drones, 1, MAX_DRONES)
+    check_int("missions", missions, 0, MAX_MISSIONS)
+    check_int("seed", seed, 0, MAX_SEED)
+    if isinstance(min_depot_separation, bool) or not isinstance(min_depot_separation, (int, float)) \
+            or not 0.0 <= min_depot_separation <= PAPER_WORKSPACE_M * 2:
+        raise UvrpError(f"min_depot_separation: must be a distance in [0, {PAPER_WORKSPACE_M * 2:g}] m, "
+                        f"got {min_depot_separation}")
     rng = np.random.Generator(np.random.PCG64(seed))
     side = PAPER_WORKSPACE_M
     depots = rng.uniform(0.0, side, size=(drones, 2))
@@ -64,17 +69,35 @@ def generate(preset: str = "paper", drones: int = 4, missions: int = 60, seed: i
     )
 
 
+def check_int(name: str, value: object, lo: int, hi: int) -> int:
+    """`value` as an int in [lo, hi] (not a bool, not a float), or a `UvrpError` naming it."""
+    if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or not lo <= value <= hi:
+        raise UvrpError(f"{name}: must be an integer in [{lo}, {hi}], got {value!r:.60}")
+    return int(value)
+
+
+#: Draws per depot before `_spread` gives up.
+SPREAD_TRIES = 2000
+
+
 def _spread(depots: np.ndarray, separation: float, side: float, seed: int) -> np.ndarray:
     """Redraws (from a second stream of the seed) each depot too close to an earlier one."""
+    # Discs of diameter `separation` around the depots cannot overlap and lie in the square
+    # grown by half a separation: past that area no placement exists, so say so at once.
+    if len(depots) * np.pi * (separation / 2) ** 2 > (side + separation) ** 2:
+        raise _cannot_spread(len(depots), separation, side)
     rng = np.random.Generator(np.random.PCG64([seed, 1]))
-    placed: list[np.ndarray] = []
+    placed = np.empty((0, 2))
     for p in depots:
-        for _ in range(100_000):
-            if all(np.hypot(*(p - q)) >= separation for q in placed):
+        for _ in range(SPREAD_TRIES):
+            if len(placed) == 0 or np.hypot(*(placed - p).T).min() >= separation:
                 break
             p = np.round(rng.uniform(0.0, side, size=2), COORDINATE_DECIMALS)
         else:
-            raise UvrpError(f"min_depot_separation: cannot place {len(depots)} depots {separation:g} m apart "
-                            f"in a {side:g} m square")
-        placed.append(p)
-    return np.array(placed)
+            raise _cannot_spread(len(depots), separation, side)
+        placed = np.vstack([placed, p])
+    return placed
+
+
+def _cannot_spread(n: int, separation: float, side: float) -> UvrpError:
+    return UvrpError(f"min_depot_separation: cannot place {n} depots {separation:g} m apart in a {side:g} m square")
