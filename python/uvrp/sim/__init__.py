@@ -13,7 +13,8 @@ from ..evaluation import evaluate
 from ..io import problem_to_dict, write_json
 from ..model import Problem, Solution
 from ..schedule import execute
-from .backend import Deadlock, SimBackend, SimConfig
+from ..errors import UvrpError
+from .backend import MAX_SIM_TIME_S, Deadlock, SimBackend, SimConfig
 
 __all__ = ["SimConfig", "SimReport", "SimResult", "simulate"]
 
@@ -82,12 +83,17 @@ def simulate(problem: Problem, solution: Solution, config: SimConfig = SimConfig
     `progress(simulated_s, predicted_s)` is called about once per simulated second."""
     from ..planning.planner import seed_ompl
 
-    seed_ompl(seed)
+    if isinstance(seed, bool) or not isinstance(seed, int) or not 0 <= seed < 2**64:
+        raise UvrpError(f"seed: must be an integer in [0, 2**64 - 1], got {seed!r:.40}")
     solution.check(problem)
     predicted = evaluate(problem, solution).objective
+    if predicted.time > MAX_SIM_TIME_S / 3:
+        raise UvrpError(f"simulate: the plan takes {predicted.time:.0f} s (predicted); the simulator flies plans "
+                        f"of at most {MAX_SIM_TIME_S / 3:.0f} s")
+    seed_ompl(seed)
     cfg = config
     if cfg.max_time_s is None:
-        cfg = SimConfig(**{**asdict(cfg), "max_time_s": 3 * predicted.time + 120})
+        cfg = SimConfig(**{**asdict(cfg), "max_time_s": min(3 * predicted.time + 120, MAX_SIM_TIME_S)})
     clock = time.perf_counter()
     backend = SimBackend(problem, solution, cfg)
     if progress is not None:

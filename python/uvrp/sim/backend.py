@@ -38,6 +38,8 @@ three-dimensional velocity.
 
 from __future__ import annotations
 
+from ..errors import UvrpError
+
 import itertools
 import math
 from collections.abc import Callable
@@ -100,6 +102,27 @@ class SimConfig:
     interaction: bool = True
     """False: every agent flies as if alone (no planning around or holding for the others), to
     measure what interaction costs against what take-off, landing and control cost."""
+
+    def __post_init__(self) -> None:
+        # Every duration and distance must be a finite number in a range a flight can use:
+        # a NaN or an infinite latency would stall the bus, a zero step would never advance.
+        ranges = {"dt": (1e-4, 1.0), "latency_s": (0.0, 10.0), "horizon_s": (0.0, 60.0),
+                  "margin_m": (0.0, 1.0), "check_every_s": (1e-3, 60.0), "stray_m": (0.0, 10.0),
+                  "replan_after_s": (0.0, 600.0), "yield_limit_s": (0.0, 600.0), "plan_budget_s": (1e-3, 10.0),
+                  "watchdog_s": (1.0, 3600.0), "log_rate_hz": (0.1, 1000.0), "altitude_m": (0.05, 10.0),
+                  "passing_layer_m": (0.0, 10.0), "layer_gap_m": (0.01, 10.0), "climb_after_s": (0.0, 600.0),
+                  "escape_after_s": (0.0, 600.0), "lookahead_every_s": (1e-3, 60.0), "safety_m": (0.01, 10.0),
+                  "formation_m": (0.01, 10.0), "max_time_s": (0.0, MAX_SIM_TIME_S), "shortcut_m": (0.0, 100.0)}
+        for name, (lo, hi) in ranges.items():
+            value = getattr(self, name)
+            if value is None and name in ("max_time_s", "shortcut_m"):
+                continue
+            if isinstance(value, bool) or not isinstance(value, (int, float)) or not lo <= value <= hi:
+                raise UvrpError(f"SimConfig.{name}: must be a number in [{lo:g}, {hi:g}], got {value!r:.40}")
+
+
+#: Longest flight the simulator runs (simulated seconds): beyond it a run would take hours.
+MAX_SIM_TIME_S = 4 * 3600.0
 
 
 @dataclass
