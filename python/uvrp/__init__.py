@@ -9,7 +9,8 @@ from .evaluation import DEFAULT_MU, DroneReport, Evaluation, MissionReport, Obje
 from .generate import generate
 from .io import read_problem, read_solution, write_problem, write_solution
 from .model import Drone, Mission, Problem, Solution
-from .solve import DEFAULT_SOLVER, SOLVERS, Progress, Result, default_params, solve
+from .result import Progress, Result
+from .solve import DEFAULT_SOLVER, SOLVERS, default_params, solve
 
 __version__ = "0.1.0"
 

@@ -3,6 +3,8 @@
 The engine computes bounds on `J_dist` and `J_time` separately (see `crates/engine/src/bounds.rs`
 for the arguments); a bound on `J` follows for any `mu`. The exact solver can prove a
 stronger bound on `J`, which is then carried in `proven`.
+
+Every bound here is valid whatever time it was given: a time limit only makes it weaker.
 """
 
 from __future__ import annotations
@@ -10,6 +12,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 from . import _engine
+from .errors import UvrpError
 from .evaluation import DEFAULT_MU, check_mu
 from .model import Problem
 
@@ -40,6 +43,22 @@ class LowerBound:
         return LowerBound(self.distance, self.time, self.mu, proven)
 
 
-def lower_bound(problem: Problem, mu: float = DEFAULT_MU) -> LowerBound:
-    distance, time = _engine.lower_bounds(problem.engine)
-    return LowerBound(distance, time, check_mu(mu))
+def lower_bound(problem: Problem, mu: float = DEFAULT_MU, time_limit: float | None = None) -> LowerBound:
+    """Bounds on `J_dist`, `J_time` and `J`. With `time_limit` (s) the engine stops its work by
+    then and returns the best bound so far; without, it caps its own work deterministically."""
+    mu = check_mu(mu)
+    if time_limit is not None and (isinstance(time_limit, bool) or not isinstance(time_limit, (int, float))
+                                   or not 0.0 <= time_limit < float("inf")):
+        raise UvrpError(f"time_limit: must be a non-negative number of seconds, got {time_limit!r}")
+    distance, time = _engine_bounds(problem, time_limit)
+    return LowerBound(distance, time, mu)
+
+
+def _engine_bounds(problem: Problem, time_limit: float | None) -> tuple[float, float]:
+    if time_limit is None or not _ENGINE_TAKES_A_TIME_LIMIT:
+        return _engine.lower_bounds(problem.engine)
+    return _engine.lower_bounds(problem.engine, time_limit)
+
+
+# Engines built before `lower_bounds(problem, time_limit_s)` existed take the problem only.
+_ENGINE_TAKES_A_TIME_LIMIT = "time_limit" in (getattr(_engine.lower_bounds, "__text_signature__", None) or "")

@@ -9,196 +9,484 @@ cyclic wait (a deadlock) would need a cycle of such precedences, which positive 
 out. The makespan is at least every drone's return and, a cut that tightens the bound a lot, at
 least every drone's own flying and service time.
 
-All distances and durations are floored to integer hundredths of millimetres and milliseconds and the
-objective weights floored to integers, so the model never overestimates a plan: CP-SAT's bound,
-scaled back, is a valid lower bound on the true `J`. The plan it returns is evaluated exactly.
+Integers. CP-SAT works in 64-bit integers. Times are counted in units of `1 / time_unit` s and
+distances in units of `1 / distance_unit` m, both powers of two chosen so that the longest
+possible makespan and total distance are about 2**30 units; every leg and duration is floored
+to its unit. The objective is `w_dist * distance + w_time * makespan` with the integer weights
+`w_dist = floor(mu * K / distance_unit)`, `w_time = floor((1 - mu) * K / time_unit)`, where the
+power of two `K` makes the largest objective about 2**60 (below CP-SAT's int64 limit of 2**63).
+Flooring only takes off, so the model never overestimates a plan: CP-SAT's bound divided by
+`K` is a lower bound on `J` for the problem as given (less 1e-12 of it for float rounding).
+
+Optimal means: the plan's exact `J` (evaluated by the engine) and the best lower bound
+(CP-SAT's, or the engine's if higher) satisfy `J - bound <= 1e-6 * J`
+(`result.OPTIMALITY_TOLERANCE`), so the plan costs at most 1e-6 of `J` more than the true
+optimum. CP-SAT's status is not trusted for this. The integer rounding can take off at most
+one unit per floored leg or duration and one `K`-th of the largest `J` through the weights,
+about 1e-9 of the largest `J` each, so on small instances the claim can be met for any mu.
+
+Size. The model has about `n (m + 1)^2` per-drone literals and `m (m - 1)` pair literals;
+instances above `MAX_LITERALS` are refused before anything is built (1,000 missions once
+took 7.4 GB). Time. The call's time limit (or the `time_limit` parameter) bounds everything:
+the engine's bound (at most 10%), a short `lns` warm start, the model and CP-SAT, which runs in
+a worker thread while the calling thread reports progress every 0.1 s and stops CP-SAT when
+the callback returns False, the time is up, or Ctrl-C arrives.
 """
 
 from __future__ import annotations
 
+import heapq
 import math
-import time
-from collections.abc import Callable
+import threading
 from dataclasses import dataclass
-from fractions import Fraction
+from types import MappingProxyType
+from typing import Any
 
+from .bounds import LowerBound, lower_bound
+from .engine_solvers import Clock, EngineRun, check_count, check_seconds, finishing_time, run_engine
 from .errors import UvrpError
-from .bounds import lower_bound
 from .evaluation import evaluate
 from .model import Problem, Solution
-
-SCALE = 100_000  # hundredths of millimetres and of milliseconds
-WEIGHT_SCALE = 1000  # objective weights mu and 1 - mu in thousandths
+from .result import OPTIMALITY_TOLERANCE, Progress, ProgressCallback, Result, proves_optimal
 
 DEFAULT_PARAMS = {"workers": 2, "hint_time": 0.2, "time_limit": 60.0}
 
+MAX_LITERALS = 250_000
+"""Largest model accepted, in Boolean literals (`model_literals`). Measured: the largest
+accepted instances build and start solving in about 0.5 GB (see `tests/test_exact.py`)."""
+UNIT_BITS = 30
+OBJECTIVE_BITS = 60
+FLOAT_SLACK = 1e-12
+"""Relative allowance for float rounding in the scaled-back bound."""
+BOUND_SHARE = 0.1
+"""The engine bound's share of the time limit."""
+POLL_S = 0.1
 
-@dataclass(frozen=True)
-class ExactOutput:
-    solution: Solution | None
-    bound: float
-    """Proven lower bound on J."""
-    optimal: bool
-    solutions: int
-    runtime_s: float
-    status: str
+
+def check_params(given: dict[str, Any]) -> dict[str, Any]:
+    """The exact solver's parameters with defaults filled in; a bad one is a one-line error."""
+    unknown = sorted(set(given) - set(DEFAULT_PARAMS))
+    if unknown:
+        raise UvrpError(f"exact: unknown parameter {unknown[0]!r}")
+    params = {**DEFAULT_PARAMS, **given}
+    return {
+        "workers": check_count("exact: parameter 'workers'", params["workers"], smallest=1),
+        "hint_time": check_seconds("exact: parameter 'hint_time'", params["hint_time"]),
+        "time_limit": check_seconds("exact: parameter 'time_limit'", params["time_limit"]),
+    }
 
 
-def _floor(x: float) -> int:
-    return math.floor(x * SCALE)
+def model_literals(num_drones: int, num_missions: int) -> int:
+    """Boolean literals of the model: per drone its memberships, arcs and idle flag, and the
+    before/after literal of every pair of missions."""
+    return num_drones * (num_missions + 1) ** 2 + num_missions * (num_missions - 1)
+
+
+def check_size(problem: Problem) -> None:
+    literals = model_literals(problem.num_drones, problem.num_missions)
+    if literals > MAX_LITERALS:
+        raise UvrpError(
+            f"exact: {problem.num_drones} drones x {problem.num_missions} missions need {literals:,} literals,"
+            f" more than the {MAX_LITERALS:,} the exact solver models in memory; use lns"
+        )
 
 
 def solve_exact(
     problem: Problem,
     mu: float,
     seed: int,
-    time_limit: float | None,
-    params: dict,
-    hint: Solution | None = None,
-    progress: Callable[[int, float, float], bool] | None = None,
-) -> ExactOutput:
-    """`progress(solutions, elapsed_s, best_J)` is called on each improving plan; False stops."""
-    from ortools.sat.python import cp_model
+    given: dict[str, Any],
+    progress: ProgressCallback | None,
+    clock: Clock,
+) -> Result:
+    """CP-SAT, warm-started from a short `lns` run; the result carries CP-SAT's proven bound.
+    `clock` is the call's clock; without a limit, the `time_limit` parameter is the limit."""
+    params = check_params(given)
+    check_size(problem)
+    if clock.limit is None:
+        clock = clock.with_limit(params["time_limit"])
+    bound = lower_bound(problem, mu, time_limit=clock.share(BOUND_SHARE))
+    warm = _warm_start(problem, mu, seed, params, progress, clock)
+    if warm is not None and warm.stopped_by_callback:
+        return _result(problem, mu, seed, params, [warm.solution], bound, _CpSat.nothing(), clock)
+    ticker = _Ticker(progress, clock, warm)
+    search = _CpSat.run(problem, mu, seed, params, bound, warm, ticker, clock)
+    plans = [s for s in (search.solution, warm.solution if warm else None) if s is not None]
+    return _result(problem, mu, seed, params, plans or [_any_plan(problem, mu, seed, clock)], bound, search, clock)
 
-    start_clock = time.perf_counter()
-    n, m = problem.num_drones, problem.num_missions
-    c = problem.required
-    v = problem.speed
-    depots = [d.depot for d in problem.drones]
-    pick = [ms.pickup for ms in problem.missions]
-    drop = [ms.delivery for ms in problem.missions]
-    service = problem.pickup_time + problem.dropoff_time
-    dist = math.dist
 
-    loaded = [dist(pick[i], drop[i]) for i in range(m)]
-    dur = [_floor(service + loaded[i] / v) for i in range(m)]
-    loaded_int = sum(c[i] * _floor(loaded[i]) for i in range(m))
-    # Exactly the float weights the evaluation uses, floored in exact arithmetic.
-    # Objective weights: mu in thousandths when it is one (0.2, 0.15, ...: then the model
-    # optimises exactly J), else floored, which keeps the model a relaxation.
-    if abs(mu * WEIGHT_SCALE - round(mu * WEIGHT_SCALE)) < 1e-9:
-        w_dist = round(mu * WEIGHT_SCALE)
-        w_time = WEIGHT_SCALE - w_dist
-        weight_slack = 1e-9
-    else:
-        w_dist = math.floor(Fraction(mu) * WEIGHT_SCALE)
-        w_time = math.floor(Fraction(1.0 - mu) * WEIGHT_SCALE)
-        weight_slack = 0.0
+def _warm_start(problem, mu, seed, params, progress, clock) -> EngineRun | None:
+    """A short `lns` run (at most half the time left) that CP-SAT starts from; it honours the
+    callback like any engine run."""
+    hint_time = min(params["hint_time"], (clock.remaining() or 0.0) / 2)
+    if hint_time <= 0 or problem.num_missions == 0:
+        return None
+    return run_engine(problem, "lns", mu, seed, {}, hint_time, None, progress, clock)
 
-    # Horizon: all missions one after another, each reached by the longest possible empty leg.
-    span = max([dist(a, b) for a in depots + drop for b in pick + depots] or [0.0])
-    horizon = sum(dur) + (m + 1) * _floor(span / v) + 1
 
-    model = cp_model.CpModel()
-    start = [model.NewIntVar(0, horizon, f"start{i}") for i in range(m)]
-    makespan = model.NewIntVar(0, horizon, "makespan")
-    x = {(k, i): model.NewBoolVar(f"x{k}_{i}") for k in range(n) for i in range(m)}
-    for i in range(m):
-        model.Add(sum(x[k, i] for k in range(n)) == c[i])
-    # arc[k][(a, b)]: drone k flies from node a to node b; node 0 is its depot, i + 1 mission i.
-    arc: list[dict[tuple[int, int], object]] = []
-    distance_terms = []
-    for k in range(n):
-        lits: dict[tuple[int, int], object] = {}
+def _any_plan(problem: Problem, mu: float, seed: int, clock: Clock) -> Solution:
+    """A plan when neither CP-SAT nor a warm start gave one (stopped or out of time at once):
+    one draw of `random`, which takes milliseconds."""
+    return run_engine(problem, "random", mu, seed, {}, None, 1, None, clock).solution
+
+
+def _result(problem, mu, seed, params, plans, bound: LowerBound, search: _Search, clock: Clock) -> Result:
+    """The cheaper plan by the exact evaluation (CP-SAT's rounding can prefer one that is not
+    better), with the better bound, and "optimal" only if that bound proves it."""
+    scored = [(evaluate(problem, s, mu).objective, s) for s in plans]
+    objective, solution = min(scored, key=lambda pair: pair[0].cost)
+    if search.bound is not None:
+        bound = bound.with_proven(search.bound)
+    return Result(
+        solver="exact",
+        solution=solution,
+        objective=objective,
+        seed=seed,
+        runtime_s=clock.elapsed(),
+        iterations=search.solutions,
+        stopped_early=not search.finished,
+        params=MappingProxyType(dict(params)),
+        bound=bound,
+        optimal=proves_optimal(objective.cost, bound),
+    )
+
+
+@dataclass(frozen=True)
+class Scales:
+    """Units of the integer model (see the module docstring)."""
+
+    time_unit: float
+    """Model time units per second (a power of two)."""
+    distance_unit: float
+    """Model distance units per metre (a power of two)."""
+    objective_unit: float
+    """Model objective units per unit of J, `K` (a power of two)."""
+    w_dist: int
+    w_time: int
+
+    @staticmethod
+    def choose(mu: float, horizon_s: float, max_distance_m: float) -> Scales:
+        time_unit = _power_of_two_below(2.0**UNIT_BITS, horizon_s)
+        distance_unit = _power_of_two_below(2.0**UNIT_BITS, max_distance_m)
+        largest_cost = mu * max_distance_m + (1.0 - mu) * horizon_s
+        k = _power_of_two_below(2.0**OBJECTIVE_BITS, largest_cost)
+        # Exact: products and quotients of powers of two and one float; floored, so never above.
+        return Scales(time_unit, distance_unit, k, math.floor(mu * k / distance_unit),
+                      math.floor((1.0 - mu) * k / time_unit))
+
+    def seconds(self, s: float) -> int:
+        return math.floor(s * self.time_unit)
+
+    def metres(self, d: float) -> int:
+        return math.floor(d * self.distance_unit)
+
+    def cost(self, objective: float) -> float:
+        """A model objective value (or bound) in units of J."""
+        return objective / self.objective_unit
+
+
+def _power_of_two_below(limit: float, value: float) -> float:
+    """The largest power of two `u` with `u * value <= limit` (1 for a zero value), within the
+    range of floats."""
+    if value <= 0.0:
+        return 1.0
+    return math.ldexp(1.0, max(-1000, min(1000, math.floor(math.log2(limit / value)))))
+
+
+@dataclass(frozen=True)
+class _Search:
+    solution: Solution | None
+    bound: float | None
+    """Proven lower bound on J, when CP-SAT ran to a status that gives one."""
+    solutions: int
+    finished: bool
+    """CP-SAT proved its model optimal: the search ended by itself."""
+    status: str
+
+
+class _Ticker:
+    """Reports progress from the calling thread at most every `POLL_S`, and remembers a stop."""
+
+    def __init__(self, progress: ProgressCallback | None, clock: Clock, warm: EngineRun | None) -> None:
+        self.progress = progress
+        self.clock = clock
+        self.base = warm.iterations if warm is not None else 0
+        self.last = -math.inf
+        self.stopped = False
+
+    def go_on(self, solutions: int, best: float) -> bool:
+        """False once the callback asked to stop or the time is up."""
+        if self.stopped or self.clock.expired():
+            return False
+        now = self.clock.elapsed()
+        if self.progress is not None and now - self.last >= POLL_S:
+            self.last = now
+            self.stopped = self.progress(Progress(self.base + solutions, None, now, best)) is False
+        return not self.stopped
+
+
+class _CpSat:
+    """Builds the model, runs CP-SAT in a worker thread and reads its plan back."""
+
+    @staticmethod
+    def nothing() -> _Search:
+        return _Search(None, None, 0, False, "NOT_RUN")
+
+    @staticmethod
+    def run(problem, mu, seed, params, bound: LowerBound, warm: EngineRun | None, ticker: _Ticker,
+            clock: Clock) -> _Search:
+        from ortools.sat.python import cp_model
+
+        hint = warm.solution if warm is not None else None
+        best = evaluate(problem, hint, mu).objective.cost if hint is not None else math.inf
+        built = _Model.build(problem, mu, bound, hint, lambda: ticker.go_on(0, best))
+        if built is None:
+            return _CpSat.nothing()
+        solver = cp_model.CpSolver()
+        solver.parameters.random_seed = seed % 2**31
+        solver.parameters.num_workers = params["workers"]
+        solver.parameters.relative_gap_limit = OPTIMALITY_TOLERANCE / 10  # room for the rounding
+        solver.parameters.max_time_in_seconds = clock.remaining(keep=finishing_time(problem) + 0.05)
+        listener = _new_listener()
+        status = _solve_in_thread(solver, built.model, listener,
+                                  lambda: ticker.go_on(listener.count, min(best, built.scales.cost(listener.best))))
+        return built.read(solver, status, listener.count)
+
+
+def _new_listener():
+    from ortools.sat.python import cp_model  # imported when needed: it takes a while
+
+    class Listener(cp_model.CpSolverSolutionCallback):
+        """Counts CP-SAT's improving solutions (in CP-SAT's threads: keep it short)."""
+
+        def __init__(self) -> None:
+            super().__init__()
+            self.count = 0
+            self.best = math.inf
+
+        def on_solution_callback(self) -> None:
+            self.count += 1
+            self.best = self.ObjectiveValue()
+
+    return Listener()
+
+
+def _solve_in_thread(solver, model, listener, go_on) -> int:
+    """`solver.Solve` in a worker thread; the calling thread polls `go_on()` every `POLL_S`
+    and stops the search when it says so. Whatever the calling thread raises meanwhile (a
+    KeyboardInterrupt, an error in the callback) stops CP-SAT and its thread before going on."""
+    outcome: dict[str, Any] = {}
+
+    def work() -> None:
+        try:
+            outcome["status"] = solver.Solve(model, listener)
+        except BaseException as e:  # handed to the calling thread
+            outcome["error"] = e
+
+    thread = threading.Thread(target=work, name="uvrp-exact-cpsat", daemon=True)
+    thread.start()
+    try:
+        stopped = False
+        while thread.is_alive():
+            thread.join(POLL_S)
+            if not stopped and thread.is_alive() and not go_on():
+                solver.StopSearch()
+                stopped = True
+    except BaseException:
+        solver.StopSearch()
+        thread.join()
+        raise
+    if "error" in outcome:
+        raise outcome["error"]
+    return outcome["status"]
+
+
+class _Model:
+    """The CP-SAT model of one instance (see the module docstring) and its variables."""
+
+    def __init__(self, problem: Problem, scales: Scales) -> None:
+        from ortools.sat.python import cp_model
+
+        self.problem = problem
+        self.scales = scales
+        self.model = cp_model.CpModel()
+        self.x: dict[tuple[int, int], Any] = {}
+        self.arc: list[dict[tuple[int, int], Any]] = []
+        self.start: list[Any] = []
+        self.dur: list[int] = []
+        self.makespan: Any = None
+
+    @staticmethod
+    def build(problem: Problem, mu: float, bound: LowerBound, hint: Solution | None, go_on) -> _Model | None:
+        """The model, or None if `go_on()` said stop while it was being built."""
+        geometry = _Geometry(problem)
+        built = _Model(problem, Scales.choose(mu, geometry.horizon_s, geometry.max_distance_m))
+        built._add_missions(geometry)
+        distance_terms = []
+        for k in range(problem.num_drones):
+            distance_terms += built._add_drone(k, geometry)
+            if not go_on():
+                return None
+        built._add_pairs(geometry)
+        built._add_objective(geometry, distance_terms, bound)
+        if hint is not None:
+            built._add_hint(hint)
+        return built
+
+    def _add_missions(self, g: _Geometry) -> None:
+        p, s, m = self.problem, self.scales, self.problem.num_missions
+        horizon = s.seconds(g.horizon_s) + 1
+        self.start = [self.model.NewIntVar(0, horizon, f"start{i}") for i in range(m)]
+        self.makespan = self.model.NewIntVar(0, horizon, "makespan")
+        self.dur = [s.seconds(d) for d in g.duration_s]
+        for i in range(m):
+            for k in range(p.num_drones):
+                self.x[k, i] = self.model.NewBoolVar(f"x{k}_{i}")
+            self.model.Add(sum(self.x[k, i] for k in range(p.num_drones)) == p.required[i])
+        # The missions in the air at once need at most n drones.
+        self.model.AddCumulative(
+            [self.model.NewFixedSizeIntervalVar(self.start[i], self.dur[i], f"mission{i}") for i in range(m)],
+            list(p.required), p.num_drones,
+        )
+
+    def _add_drone(self, k: int, g: _Geometry) -> list:
+        """Drone `k`'s circuit and timing; returns its (literal, floored metres) terms."""
+        model, s, m = self.model, self.scales, self.problem.num_missions
+        x = self.x
+        lits: dict[tuple[int, int], Any] = {}
         idle = model.NewBoolVar(f"idle{k}")
         model.AddBoolOr([x[k, i] for i in range(m)] + [idle])
+        circuit = [(0, 0, idle)]
+        busy = []  # (literal, units) whose sum is the drone's own flying and service time
+        terms = []
         for i in range(m):
             model.AddImplication(x[k, i], idle.Not())
-        circuit = [(0, 0, idle)]
-        busy = []  # (literal, seconds) whose sum is the drone's own flying and service time
-        for i in range(m):
             circuit.append((i + 1, i + 1, x[k, i].Not()))
-            busy.append((x[k, i], dur[i]))
+            busy.append((x[k, i], self.dur[i]))
             for a, b in [(0, i + 1), (i + 1, 0)] + [(i + 1, j + 1) for j in range(m) if j != i]:
                 lit = model.NewBoolVar(f"arc{k}_{a}_{b}")
                 lits[a, b] = lit
                 circuit.append((a, b, lit))
-                here = depots[k] if a == 0 else drop[a - 1]
-                there = depots[k] if b == 0 else pick[b - 1]
-                d = dist(here, there)
-                distance_terms.append((lit, _floor(d)))
-                busy.append((lit, _floor(d / v)))
+                metres = g.leg_m(k, a, b)
+                terms.append((lit, s.metres(metres)))
+                leg = s.seconds(metres / self.problem.speed)
+                busy.append((lit, leg))
                 if a == 0:
-                    model.Add(start[b - 1] >= _floor(d / v)).OnlyEnforceIf(lit)
+                    model.Add(self.start[b - 1] >= leg).OnlyEnforceIf(lit)
                 elif b == 0:
-                    model.Add(makespan >= start[a - 1] + dur[a - 1] + _floor(d / v)).OnlyEnforceIf(lit)
+                    model.Add(self.makespan >= self.start[a - 1] + self.dur[a - 1] + leg).OnlyEnforceIf(lit)
                 else:
-                    model.Add(start[b - 1] >= start[a - 1] + dur[a - 1] + _floor(d / v)).OnlyEnforceIf(lit)
+                    model.Add(self.start[b - 1] >= self.start[a - 1] + self.dur[a - 1] + leg).OnlyEnforceIf(lit)
         model.AddCircuit(circuit)
         # Redundant but strong: a drone flies one mission at a time.
         model.AddNoOverlap([
-            model.NewOptionalFixedSizeIntervalVar(start[i], dur[i], x[k, i], f"fly{k}_{i}") for i in range(m)
+            model.NewOptionalFixedSizeIntervalVar(self.start[i], self.dur[i], x[k, i], f"fly{k}_{i}") for i in range(m)
         ])
-        model.Add(makespan >= sum(t * lit for lit, t in busy))
-        arc.append(lits)
-    # Redundant: the missions in the air at once need at most n drones, and every mission
-    # ends before the makespan; with the engine's bounds as cuts this lifts CP-SAT's bound.
-    model.AddCumulative([model.NewFixedSizeIntervalVar(start[i], dur[i], f"mission{i}") for i in range(m)], list(c), n)
-    # Two missions that share a drone (surely so if together they need more than n) run one
-    # after the other, with at least the straight flight from one's delivery to the other's
-    # pickup in between.
-    for i in range(m):
-        for j in range(i + 1, m):
-            first = model.NewBoolVar(f"before{i}_{j}")
-            second = model.NewBoolVar(f"after{i}_{j}")
-            model.Add(start[j] >= start[i] + dur[i] + _floor(dist(drop[i], pick[j]) / v)).OnlyEnforceIf(first)
-            model.Add(start[i] >= start[j] + dur[j] + _floor(dist(drop[j], pick[i]) / v)).OnlyEnforceIf(second)
-            if c[i] + c[j] > n:
-                model.AddBoolOr([first, second])
-            else:
-                for k in range(n):
-                    model.AddBoolOr([x[k, i].Not(), x[k, j].Not(), first, second])
-    total_distance = loaded_int + sum(d * lit for lit, d in distance_terms)
-    # The engine's bounds as cuts, loosened by what flooring can take off a plan in the model:
-    # under one unit per floored term (loaded legs, empty legs, returns; on a chain of missions,
-    # one leg and one duration each), so the optimum's image still satisfies them.
-    bounds = lower_bound(problem, mu)
-    slots = sum(c)
-    model.Add(total_distance >= _floor(bounds.distance) - (2 * slots + n + 1))
-    model.Add(makespan >= _floor(bounds.time) - (2 * m + 2))
-    model.Minimize(w_dist * total_distance + w_time * makespan)
+        model.Add(self.makespan >= sum(t * lit for lit, t in busy))
+        self.arc.append(lits)
+        return terms
 
-    if hint is not None:
-        _add_hint(model, problem, hint, x, arc, start, makespan)
+    def _add_pairs(self, g: _Geometry) -> None:
+        """Two missions that share a drone (surely so if together they need more than n) run
+        one after the other, with at least the straight flight between them in between."""
+        model, p, m = self.model, self.problem, self.problem.num_missions
+        c, n, start, dur = p.required, p.num_drones, self.start, self.dur
+        for i in range(m):
+            for j in range(i + 1, m):
+                first = model.NewBoolVar(f"before{i}_{j}")
+                second = model.NewBoolVar(f"after{i}_{j}")
+                model.Add(start[j] >= start[i] + dur[i] + self.scales.seconds(g.between_s(i, j))).OnlyEnforceIf(first)
+                model.Add(start[i] >= start[j] + dur[j] + self.scales.seconds(g.between_s(j, i))).OnlyEnforceIf(second)
+                if c[i] + c[j] > n:
+                    model.AddBoolOr([first, second])
+                else:
+                    for k in range(n):
+                        model.AddBoolOr([self.x[k, i].Not(), self.x[k, j].Not(), first, second])
 
-    solver = cp_model.CpSolver()
-    solver.parameters.random_seed = int(seed) % (2**31)
-    solver.parameters.num_workers = int(params["workers"])
-    if time_limit is not None:
-        solver.parameters.max_time_in_seconds = max(0.0, float(time_limit))
-    scale = SCALE * WEIGHT_SCALE
+    def _add_objective(self, g: _Geometry, distance_terms: list, bound: LowerBound) -> None:
+        s, p = self.scales, self.problem
+        slots = sum(p.required)
+        loaded = sum(c * s.metres(d) for c, d in zip(p.required, g.loaded_m))
+        most = loaded + (slots + p.num_drones) * s.metres(g.span_m)
+        # A variable, not an expression, so that the objective's integers stay within its domain.
+        total = self.model.NewIntVar(0, most, "distance")
+        self.model.Add(total == loaded + sum(d * lit for lit, d in distance_terms))
+        # The engine's bounds as cuts, loosened by what flooring can take off a plan in the
+        # model: under one unit per floored term (loaded legs, empty legs, returns; on a chain of
+        # missions, one leg and one duration each), so the optimum's image still satisfies them.
+        self.model.Add(total >= s.metres(bound.distance) - (2 * slots + p.num_drones + 1))
+        self.model.Add(self.makespan >= s.seconds(bound.time) - (2 * p.num_missions + 2))
+        self.model.Minimize(s.w_dist * total + s.w_time * self.makespan)
 
-    class Listener(cp_model.CpSolverSolutionCallback):
-        def __init__(self) -> None:
-            super().__init__()
-            self.count = 0
+    def _add_hint(self, hint: Solution) -> None:
+        """Hints a full plan (groups, each drone's arcs, floored start times), which is feasible
+        in the floored model."""
+        ev = evaluate(self.problem, hint)
+        member = {(k, i) for i, g in enumerate(hint.drones) for k in g}
+        for (k, i), lit in self.x.items():
+            self.model.AddHint(lit, (k, i) in member)
+        for k, lits in enumerate(self.arc):
+            route = [0] + [i + 1 for i in hint.order if (k, i) in member] + [0]
+            flown = set(zip(route, route[1:])) if len(route) > 2 else set()
+            for key, lit in lits.items():
+                self.model.AddHint(lit, key in flown)
+        for i, start in enumerate(self.start):
+            self.model.AddHint(start, self.scales.seconds(ev.missions[i].start_s))
+        self.model.AddHint(self.makespan, self.scales.seconds(ev.objective.time))
 
-        def on_solution_callback(self) -> None:
-            self.count += 1
-            if progress is not None and progress(self.count, time.perf_counter() - start_clock, self.ObjectiveValue() / scale) is False:
-                self.StopSearch()
+    def read(self, solver, status: int, solutions: int) -> _Search:
+        """The plan and the bound of a finished or stopped CP-SAT run."""
+        from ortools.sat.python import cp_model
 
-    listener = Listener()
-    status = solver.Solve(model, listener)
-    runtime = time.perf_counter() - start_clock
-    name = solver.StatusName(status)
-    if status not in (cp_model.OPTIMAL, cp_model.FEASIBLE):
-        # No plan in time (or, which should not happen, a model with none): the caller keeps
-        # its warm-start plan and the engine's bound.
-        return ExactOutput(None, 0.0, False, 0, runtime, name)
-    groups = [tuple(k for k in range(n) if solver.BooleanValue(x[k, i])) for i in range(m)]
-    starts = [solver.Value(start[i]) for i in range(m)]
-    sequences = [_follow(solver, arc[k]) for k in range(n)]
-    try:
-        order = _order(m, sequences, starts)
-    except UvrpError:
-        return ExactOutput(None, 0.0, False, listener.count, runtime, "CYCLIC")
-    # With mu in thousandths the weights are exact up to float rounding: give that back.
-    bound = solver.BestObjectiveBound() / scale * (1 - weight_slack)
-    return ExactOutput(Solution(order, groups), bound, status == cp_model.OPTIMAL, listener.count, runtime, name)
+        name = solver.StatusName(status)
+        if status not in (cp_model.OPTIMAL, cp_model.FEASIBLE):
+            # No plan in time (or, which should not happen, a model with none): the caller keeps
+            # its warm-start plan and the engine's bound.
+            return _Search(None, None, solutions, False, name)
+        n, m = self.problem.num_drones, self.problem.num_missions
+        groups = [tuple(k for k in range(n) if solver.BooleanValue(self.x[k, i])) for i in range(m)]
+        starts = [solver.Value(s) for s in self.start]
+        sequences = [_follow(solver, lits) for lits in self.arc]
+        bound = self.scales.cost(solver.BestObjectiveBound()) * (1.0 - FLOAT_SLACK)
+        finished = status == cp_model.OPTIMAL
+        try:
+            order = _order(m, sequences, starts)
+        except UvrpError:
+            return _Search(None, bound, solutions, finished, "CYCLIC")
+        return _Search(Solution(order, groups), bound, solutions, finished, name)
 
 
-def _follow(solver, lits: dict[tuple[int, int], object]) -> list[int]:
+class _Geometry:
+    """The instance's legs in metres and seconds (floats), and the longest possible makespan
+    and total distance of any plan."""
+
+    def __init__(self, p: Problem) -> None:
+        self.p = p
+        self.depots = [d.depot for d in p.drones]
+        self.pick = [ms.pickup for ms in p.missions]
+        self.drop = [ms.delivery for ms in p.missions]
+        self.loaded_m = [math.dist(a, b) for a, b in zip(self.pick, self.drop)]
+        self.duration_s = [p.pickup_time + p.dropoff_time + d / p.speed for d in self.loaded_m]
+        self.span_m = max([math.dist(a, b) for a in self.depots + self.drop for b in self.pick + self.depots] or [0.0])
+        # Every plan's mission in position j ends by the sum of the first j durations and j
+        # longest empty legs (start times are earliest starts); add the flight home.
+        m = p.num_missions
+        self.horizon_s = sum(self.duration_s) + (m + 1) * self.span_m / p.speed
+        slots = sum(p.required)
+        self.max_distance_m = sum(c * d for c, d in zip(p.required, self.loaded_m)) + (slots + p.num_drones) * self.span_m
+
+    def leg_m(self, k: int, a: int, b: int) -> float:
+        """Drone k's empty leg from node a to node b (0 its depot, i + 1 mission i)."""
+        here = self.depots[k] if a == 0 else self.drop[a - 1]
+        there = self.depots[k] if b == 0 else self.pick[b - 1]
+        return math.dist(here, there)
+
+    def between_s(self, i: int, j: int) -> float:
+        """Seconds from mission i's delivery to mission j's pickup."""
+        return math.dist(self.drop[i], self.pick[j]) / self.p.speed
+
+
+def _follow(solver, lits: dict[tuple[int, int], Any]) -> list[int]:
     """A drone's missions in the order its circuit flies them."""
     succ = {a: b for (a, b), lit in lits.items() if solver.BooleanValue(lit)}
     seq, node = [], succ.get(0, 0)
@@ -211,8 +499,6 @@ def _follow(solver, lits: dict[tuple[int, int], object]) -> list[int]:
 def _order(m: int, sequences: list[list[int]], starts: list[int]) -> list[int]:
     """A mission order that keeps every drone's sequence (a topological order of the drones'
     successions, earliest start first). Positive durations make those successions acyclic."""
-    import heapq
-
     preds = [0] * m
     after: list[list[int]] = [[] for _ in range(m)]
     for seq in sequences:
@@ -232,21 +518,3 @@ def _order(m: int, sequences: list[list[int]], starts: list[int]) -> list[int]:
     if len(order) != m:
         raise UvrpError("exact: the drones' sequences wait on each other in a cycle (zero-length missions)")
     return order
-
-
-def _add_hint(model, problem: Problem, hint: Solution, x, arc, start, makespan) -> None:
-    """Hints a full plan (groups, each drone's arcs, floored start times), which is feasible
-    in the floored model."""
-    ev = evaluate(problem, hint)
-    n, m = problem.num_drones, problem.num_missions
-    member = {(k, i) for i, g in enumerate(hint.drones) for k in g}
-    for k in range(n):
-        for i in range(m):
-            model.AddHint(x[k, i], (k, i) in member)
-        route = [0] + [i + 1 for i in hint.order if (k, i) in member] + [0]
-        flown = set(zip(route, route[1:])) if len(route) > 2 else set()
-        for key, lit in arc[k].items():
-            model.AddHint(lit, key in flown)
-    for i in range(m):
-        model.AddHint(start[i], _floor(ev.missions[i].start_s))
-    model.AddHint(makespan, _floor(ev.objective.time))

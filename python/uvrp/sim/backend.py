@@ -38,13 +38,12 @@ three-dimensional velocity.
 
 from __future__ import annotations
 
-from ..errors import UvrpError
-
 import itertools
 import math
 from collections.abc import Callable
 from dataclasses import dataclass, field, replace
 
+from ..errors import UvrpError
 from ..evaluation import evaluate
 from ..model import Problem, Solution
 from ..planning import GroupPlanner, GroupState, MessageBus, shadow

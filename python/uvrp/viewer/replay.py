@@ -3,91 +3,111 @@
 from __future__ import annotations
 
 import json
-import math
+import re
+from bisect import bisect_right
 from importlib import resources
 from pathlib import Path
 from typing import Any
 
-from ..errors import UvrpError
-from ..io import problem_from_dict, problem_to_dict, write_text
+from ..io import problem_to_dict, write_text
 from ..model import Problem, Solution
-from ..schedule import predict
+from ..schedule import Leg, Timeline, predict
+from .log import LOG_FORMAT, scene
 
 FRAME_RATE_HZ = 10.0
+"""Only used when a plan has too many leg ends to give each its own frame."""
 ALTITUDE_M = 0.5
+GROUND_M = 0.05
+LANDING_S = 0.5
+"""How long the page shows a drone coming down after its last leg (the prediction has no landing)."""
+MAX_PREDICTED_POSITIONS = 250_000
+"""Drone positions (drones x frames) in a predicted replay: a page of a few MB at any size."""
 
 
 def predicted_log(problem: Problem, solution: Solution, rate_hz: float = FRAME_RATE_HZ) -> dict[str, Any]:
-    """A log in the simulator's format for the ideal timeline of a plan (no simulation)."""
+    """A log in the simulator's format for the ideal timeline of a plan (no simulation).
+
+    Drones fly straight at constant speed, and the page interpolates linearly between frames,
+    so a frame at every leg's start and end replays the plan exactly. A plan with more leg ends
+    than `MAX_PREDICTED_POSITIONS` allows is sampled evenly instead (at most `rate_hz`)."""
     tl = predict(problem, solution)
-    n = problem.num_drones
-    legs = [tl.of_drone(k) for k in range(n)]
-    end = tl.makespan
-    frames = []
-    steps = max(1, math.ceil(end * rate_hz))
-    for j in range(steps + 1):
-        t = min(end, j / rate_hz)
-        positions, groups = [], []
-        for k in range(n):
-            x, y = problem.drones[k].depot
-            flying, group = False, None
-            for leg in legs[k]:
-                if leg.t0 <= t <= leg.t1:
-                    f = 0.0 if leg.t1 == leg.t0 else (t - leg.t0) / (leg.t1 - leg.t0)
-                    x = leg.start[0] + (leg.end[0] - leg.start[0]) * f
-                    y = leg.start[1] + (leg.end[1] - leg.start[1]) * f
-                    flying = True
-                    if leg.kind in ("lift", "carry", "drop"):
-                        group = leg.mission
-                    break
-                if leg.t1 < t:
-                    x, y = leg.end
-                    flying = leg is not legs[k][-1]
-            positions.append([round(x, 4), round(y, 4), ALTITUDE_M if flying else 0.05])
-            groups.append(group)
-        frames.append({"t": round(t, 3), "positions": positions, "groups": groups})
+    tracks = [_Track(legs, problem.drones[k].depot) for k, legs in enumerate(_legs_by_drone(tl, problem.num_drones))]
+    frames = [_frame(t, tracks) for t in _frame_times(tl, tracks, rate_hz)]
     events = [{"t": round(tl.mission_start[i], 3), "kind": "pickup", "mission": i} for i in range(problem.num_missions)]
     events += [{"t": round(tl.mission_end[i], 3), "kind": "drop", "mission": i} for i in range(problem.num_missions)]
-    return {"format": "uvrp-simlog/1", "source": "predicted", "problem": problem_to_dict(problem),
+    return {"format": LOG_FORMAT, "source": "predicted", "problem": problem_to_dict(problem),
             "solution": {"order": list(solution.order), "drones": [list(g) for g in solution.drones]},
             "frames": frames, "events": sorted(events, key=lambda e: e["t"]), "paths": [],
             "summary": {"predicted_time_s": tl.makespan, "predicted_distance_m": tl.distance}}
 
 
-def _scene(log: dict[str, Any]) -> dict[str, Any]:
-    """What the page needs, checked: the problem's points and the log's frames, events, paths."""
-    if log.get("format") != "uvrp-simlog/1":
-        raise UvrpError(f"log: not a uvrp simulation log (format {log.get('format')!r})")
-    try:
-        problem = problem_from_dict(log.get("problem"))
-    except UvrpError as e:
-        raise UvrpError(f"log: problem: {e}") from None
-    frames = log.get("frames") or []
-    if not frames:
-        raise UvrpError("log: has no frames to replay")
-    n = problem.num_drones
-    for j, f in enumerate(frames):
-        if len(f.get("positions", [])) != n or len(f.get("groups", [])) != n:
-            raise UvrpError(f"log: frames[{j}] does not give every one of the {n} drones")
-    return {
-        "depots": [list(d.depot) for d in problem.drones],
-        "pickups": [list(ms.pickup) for ms in problem.missions],
-        "deliveries": [list(ms.delivery) for ms in problem.missions],
-        "required": list(problem.required),
-        "speed": problem.speed,
-        "frames": frames,
-        "events": log.get("events", []),
-        "paths": log.get("paths", []),
-        "source": log.get("source", "simulation"),
-        "summary": log.get("summary", {}),
-    }
+def _legs_by_drone(tl: Timeline, n: int) -> list[list[Leg]]:
+    """Each drone's legs with a duration, in time order (one pass, not one per drone)."""
+    out: list[list[Leg]] = [[] for _ in range(n)]
+    for leg in tl.legs:
+        if leg.t1 > leg.t0:
+            out[leg.drone].append(leg)
+    return out
+
+
+class _Track:
+    """Where one drone is at a time: legs back to back, then landed at its depot."""
+
+    def __init__(self, legs: list[Leg], depot: tuple[float, float]) -> None:
+        self.legs = legs
+        self.starts = [leg.t0 for leg in legs]
+        self.end = legs[-1].t1 if legs else 0.0
+        self.home = legs[-1].end if legs else depot
+        self.flies = bool(legs)
+
+    def at(self, t: float) -> tuple[list[float], int | None]:
+        """[x, y, z] and the mission whose group the drone is in (None outside one). A leg owns
+        its start, not its end, so a frame at a lift's start already shows the group."""
+        j = bisect_right(self.starts, t) - 1
+        if j < 0 or t > self.end:
+            landed = t > self.end or not self.flies
+            return [round(self.home[0], 4), round(self.home[1], 4), GROUND_M if landed else ALTITUDE_M], None
+        leg = self.legs[j]
+        f = min(1.0, (t - leg.t0) / (leg.t1 - leg.t0))
+        x = leg.start[0] + (leg.end[0] - leg.start[0]) * f
+        y = leg.start[1] + (leg.end[1] - leg.start[1]) * f
+        group = leg.mission if leg.kind in ("lift", "carry", "drop") and t < leg.t1 else None
+        return [round(x, 4), round(y, 4), ALTITUDE_M], group
+
+
+def _frame_times(tl: Timeline, tracks: list[_Track], rate_hz: float) -> list[float]:
+    """Every leg's start and end (and each landing), or an even sampling if they are too many."""
+    exact = {0.0, round(tl.makespan, 3)}
+    for track in tracks:
+        exact.update(round(leg.t0, 3) for leg in track.legs)
+        if track.legs:
+            exact.update((round(track.end, 3), round(track.end + LANDING_S, 3)))
+    budget = max(2, MAX_PREDICTED_POSITIONS // max(1, len(tracks)))
+    if len(exact) <= budget:
+        return sorted(exact)
+    end = max(exact)
+    steps = max(1, min(budget - 1, int(end * rate_hz)))
+    return [round(end * j / steps, 3) for j in range(steps + 1)]
+
+
+def _frame(t: float, tracks: list[_Track]) -> dict[str, Any]:
+    states = [track.at(t) for track in tracks]
+    return {"t": t, "positions": [p for p, _ in states], "groups": [g for _, g in states]}
 
 
 def replay_html(log: dict[str, Any], title: str = "uvrp replay") -> str:
+    """The page for a log; a damaged log raises `UvrpError` naming the field."""
+    data = json.dumps(scene(log), separators=(",", ":"), allow_nan=False)
+    data = data.replace("<", "\\u003c")  # "<" occurs only inside strings: no "</script>" or "<!--" in the page
     template = resources.files(__package__).joinpath("replay.html").read_text(encoding="utf-8")
-    data = json.dumps(_scene(log), separators=(",", ":"), allow_nan=False).replace("</", "<\\/")
-    return template.replace("__TITLE__", title).replace("__DATA__", data)
+    fills = {"__TITLE__": _html_text(title), "__DATA__": data}
+    return re.sub("__TITLE__|__DATA__", lambda match: fills[match.group()], template)  # one pass: no fill is re-read
+
+
+def _html_text(text: str) -> str:
+    return text.replace("&", "&amp;").replace("<", "&lt;").replace(">", "&gt;")
 
 
 def write_replay(log: dict[str, Any], path: str | Path, title: str = "uvrp replay") -> Path:
+    """Checks the log, builds the page, then writes it (nothing is written for a damaged log)."""
     return write_text(path, replay_html(log, title))
