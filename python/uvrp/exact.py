@@ -246,6 +246,7 @@ class _CpSat:
         solver.parameters.random_seed = seed % 2**31
         solver.parameters.num_workers = params["workers"]
         solver.parameters.relative_gap_limit = OPTIMALITY_TOLERANCE / 10  # room for the rounding
+        solver.parameters.catch_sigint_signal = False  # Ctrl-C is the calling thread's to handle
         solver.parameters.max_time_in_seconds = clock.remaining(keep=finishing_time(problem) + 0.05)
         listener = _new_listener()
         status = _solve_in_thread(solver, built.model, listener,
