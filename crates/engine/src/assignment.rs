@@ -202,10 +202,8 @@ fn hungarian(
     let mut way = vec![0usize; size + 1];
     let mut minv = vec![inf; size + 1];
     let mut used = vec![false; size + 1];
-    for row in 1..=size {
-        if row_done[row] {
-            continue;
-        }
+    let open_rows: Vec<usize> = (1..=size).filter(|&r| !row_done[r]).collect();
+    for row in open_rows {
         matched_row[0] = row;
         let mut col0 = 0;
         minv.fill(inf);

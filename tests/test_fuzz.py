@@ -1,0 +1,374 @@
+"""Hostile input, as a careless or malicious user would type it (issue 10).
+
+For every input the contract is the same: exit 0 with a correct answer, or exit 2 with one line
+`uvrp: error: ...`; never a traceback, a Rust panic, a hang (each call runs under an alarm), a
+lost or half-written file. Commands run in-process through `uvrp.cli.main`, so any exception
+that would print a traceback fails the test with that exception.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import io
+import json
+import math
+import os
+import signal
+import stat
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+
+from uvrp import evaluate, read_problem, read_solution
+from uvrp.cli import main
+
+#: Seconds one command may take before it counts as a hang.
+HANG_S = 60
+
+#: Examples per property (UVRP_FUZZ_EXAMPLES=5000 for a long hunt).
+EXAMPLES = int(os.environ.get("UVRP_FUZZ_EXAMPLES", "150"))
+FUZZ = settings(max_examples=EXAMPLES, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture,
+                                                                        HealthCheck.too_slow])
+
+GOOD_PROBLEM = {"format": "uvrp-problem/1", "capacity": 1.0, "speed": 0.5, "pickup_time": 0.0, "dropoff_time": 0.0,
+                "drones": [{"depot": [0.5, 1.0]}, {"depot": [3.0, 2.5]}, {"depot": [2.0, 2.0]}],
+                "missions": [{"pickup": [1.0, 1.0], "delivery": [2.0, 3.5], "weight": 2.0},
+                             {"pickup": [3.0, 1.0], "delivery": [0.0, 0.0], "weight": 1.0},
+                             {"pickup": [0.5, 3.0], "delivery": [1.0, 0.2], "weight": 3.0}]}
+GOOD_SOLUTION = {"format": "uvrp-solution/1", "order": [1, 0, 2], "drones": [[0, 1], [2], [0, 1, 2]]}
+
+
+class Hang(Exception):
+    pass
+
+
+def _alarm(signum, frame):
+    raise Hang(f"no answer within {HANG_S} s")
+
+
+def run(argv: list[str]) -> tuple[int, str, str]:
+    """`uvrp ARGV` in-process: (exit code, stdout, stderr). An exception is a crash."""
+    out, err = io.StringIO(), io.StringIO()
+    previous = signal.signal(signal.SIGALRM, _alarm)
+    signal.alarm(HANG_S)
+    try:
+        with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
+            try:
+                code = main(argv)
+            except SystemExit as e:  # argparse
+                code = e.code if isinstance(e.code, int) else 2
+    finally:
+        signal.alarm(0)
+        signal.signal(signal.SIGALRM, previous)
+    return code, out.getvalue(), err.getvalue()
+
+
+def assert_refused_or_fine(code: int, err: str) -> None:
+    assert code in (0, 2), f"exit {code}: {err!r}"
+    if code == 2:
+        lines = err.strip().splitlines()
+        assert len(lines) == 1 and lines[0].startswith("uvrp: error: "), f"not one error line: {err!r}"
+        assert "Traceback" not in err and "panicked" not in err
+
+
+# ---- values a hostile file may hold where a number is expected
+
+WEIRD_NUMBERS = [0, -0.0, 1, -1, 2, 0.5, 1e-320, 5e-324, 1e-9, 1e308, -1e308, 2e154, 1e200, 1e7, 1e7 + 1,
+                 10**400, -(10**400), 2**63, 2**64, float("nan"), float("inf"), float("-inf")]
+WEIRD_VALUES = [None, True, False, "1", "", "NaN", [], [1], [1, 2, 3], {}, {"x": 1}, [[1, 2]]]
+number = st.one_of(st.sampled_from(WEIRD_NUMBERS), st.floats(allow_nan=True, allow_infinity=True),
+                   st.integers(min_value=-(10**30), max_value=10**30))
+value = st.one_of(number, st.sampled_from(WEIRD_VALUES))
+
+
+def _dump(data) -> str:
+    # allow_nan writes NaN/Infinity as Python would (not JSON: the loader must refuse them).
+    return json.dumps(data, allow_nan=True)
+
+
+@st.composite
+def damaged_problem(draw):
+    data = json.loads(json.dumps(GOOD_PROBLEM))
+
+    def objects(key: str) -> bool:
+        items = data.get(key)
+        return isinstance(items, list) and bool(items) and all(isinstance(x, dict) for x in items)
+
+    for _ in range(draw(st.integers(1, 4))):
+        where = draw(st.sampled_from(["top", "drone", "mission", "remove", "extra", "list"]))
+        if where == "drone" and not objects("drones") or where in ("mission", "remove") and not objects("missions"):
+            where = "top"
+        if where == "top":
+            data[draw(st.sampled_from(["capacity", "speed", "pickup_time", "dropoff_time", "format"]))] = draw(value)
+        elif where == "drone":
+            k = draw(st.integers(0, len(data["drones"]) - 1))
+            data["drones"][k]["depot"] = draw(st.one_of(value, st.lists(value, max_size=3)))
+        elif where == "mission":
+            i = draw(st.integers(0, len(data["missions"]) - 1))
+            key = draw(st.sampled_from(["pickup", "delivery", "weight"]))
+            data["missions"][i][key] = draw(st.one_of(value, st.lists(value, max_size=3)))
+        elif where == "remove":
+            target = draw(st.sampled_from(["top", "mission"]))
+            if target == "top":
+                data.pop(draw(st.sampled_from(sorted(data))), None)
+            else:
+                data["missions"][0].pop(draw(st.sampled_from(["pickup", "delivery", "weight"])), None)
+        elif where == "extra":
+            data[draw(st.text(max_size=5))] = draw(value)
+        else:
+            data[draw(st.sampled_from(["drones", "missions"]))] = draw(st.one_of(value, st.lists(value, max_size=3)))
+    return data
+
+
+@st.composite
+def damaged_solution(draw):
+    data = json.loads(json.dumps(GOOD_SOLUTION))
+    index = st.one_of(st.integers(-3, 5), st.sampled_from([2**63, 2**64, 10**30, -(2**70)]), st.sampled_from(WEIRD_VALUES))
+    for _ in range(draw(st.integers(1, 3))):
+        where = draw(st.sampled_from(["order", "group", "drones", "remove", "format"]))
+        if where == "order":
+            data["order"] = draw(st.one_of(value, st.lists(index, max_size=5)))
+        elif where == "group" and isinstance(data.get("drones"), list) and len(data["drones"]) == 3:
+            data["drones"][draw(st.integers(0, 2))] = draw(st.one_of(value, st.lists(index, max_size=4)))
+        elif where in ("drones", "group"):
+            data["drones"] = draw(st.one_of(value, st.lists(st.lists(index, max_size=3), max_size=4)))
+        elif where == "remove":
+            data.pop(draw(st.sampled_from(["order", "drones"])), None)
+        else:
+            data["format"] = draw(value)
+    return data
+
+
+@FUZZ
+@given(doc=damaged_problem(), solver=st.sampled_from(["random", "saga", "lns"]))
+def test_damaged_problem_files(tmp_path_factory, doc, solver):
+    d = tmp_path_factory.mktemp("p")
+    p, s = d / "p.json", d / "s.json"
+    p.write_text(_dump(doc))
+    code, _, err = run(["solve", str(p), "--solver", solver, "--max-iterations", "30", "-q", "-o", str(s)])
+    assert_refused_or_fine(code, err)
+    assert s.exists() == (code == 0)
+    if code == 0:  # a problem that loaded must give a plan whose objective the evaluation confirms
+        problem = read_problem(p)
+        saved = json.loads(s.read_text())
+        objective = evaluate(problem, read_solution(s, problem)).objective
+        assert all(math.isfinite(objective.to_dict()[k]) for k in ("distance", "time", "cost"))
+        assert saved["objective"]["cost"] == pytest.approx(objective.cost)
+
+
+@FUZZ
+@given(doc=damaged_solution())
+def test_damaged_solution_files(tmp_path_factory, doc):
+    d = tmp_path_factory.mktemp("s")
+    p, s = d / "p.json", d / "s.json"
+    p.write_text(json.dumps(GOOD_PROBLEM))
+    s.write_text(_dump(doc))
+    code, out, err = run(["evaluate", str(p), str(s), "--json"])
+    assert_refused_or_fine(code, err)
+    if code == 0:
+        printed = json.loads(out)  # strict JSON (no Infinity)
+        assert all(math.isfinite(printed[k]) for k in ("distance", "time", "cost"))
+
+
+# ---- options
+
+OPTION_VALUES = ["0", "-1", "1", "2", "0.5", "1e20", "-1e20", "inf", "-inf", "nan", "1e-320", str(2**64), str(2**70),
+                 "abc", "", "1,1", "2,-3", "0,0", "1e12", "=", "x=1"]
+COMMANDS = {
+    "solve": (["P"], ["--solver", "--mu", "--seed", "--time-limit", "--max-iterations", "--param"]),
+    "evaluate": (["P", "S"], ["--mu"]),
+    "generate": ([], ["--drones", "--missions", "--seed", "--min-depot-separation", "--preset"]),
+    "plot": (["P", "S"], []),
+    "view": (["P", "S"], []),
+}
+PARAMS = ["iterations", "chains", "threads", "population", "sa_elite", "ga_iterations", "cooling", "ruin_size",
+          "ruin_rate", "start_temperature", "time_limit", "workers", "hint_time", "nope"]
+
+
+@FUZZ
+@given(data=st.data())
+def test_hostile_options(tmp_path_factory, data):
+    d = tmp_path_factory.mktemp("o")
+    (d / "p.json").write_text(json.dumps(GOOD_PROBLEM))
+    (d / "s.json").write_text(json.dumps(GOOD_SOLUTION))
+    command = data.draw(st.sampled_from(sorted(COMMANDS)))
+    positional, flags = COMMANDS[command]
+    argv = [command] + [str(d / ("p.json" if x == "P" else "s.json")) for x in positional]
+    for flag in data.draw(st.lists(st.sampled_from(flags), max_size=3)) if flags else []:
+        if flag == "--param":
+            key = data.draw(st.sampled_from(PARAMS))
+            argv += [flag, f"{key}={data.draw(st.sampled_from(OPTION_VALUES))}"]
+        elif flag == "--solver":
+            argv += [flag, data.draw(st.sampled_from(["random", "saga", "lns", "exact", "nope"]))]
+        else:
+            argv += [flag, data.draw(st.sampled_from(OPTION_VALUES))]
+    if command == "solve":
+        # Keep every accepted run short: an explicit small budget unless the draw set one.
+        if "--time-limit" not in argv:
+            argv += ["--time-limit", "1"]
+        argv += ["-q", "-o", str(d / "out.json")]
+    if command in ("plot", "view"):
+        argv += ["-o", str(d / "out")]
+    if command == "generate":
+        argv += ["-q", "-o", str(d / "g.json")]
+    code, _, err = run(argv)
+    assert_refused_or_fine(code, err)
+
+
+# ---- the named classes of issue 10, each once
+
+
+def _problem_with(tmp_path: Path, **changes) -> Path:
+    data = json.loads(json.dumps(GOOD_PROBLEM))
+    for key, v in changes.items():
+        if key == "depot":
+            data["drones"][0]["depot"] = v
+        elif key == "pickup":
+            data["missions"][0]["pickup"] = v
+        elif key == "weight":
+            data["missions"][1]["weight"] = v
+        else:
+            data[key] = v
+    path = tmp_path / "p.json"
+    path.write_text(_dump(data))
+    return path
+
+
+@pytest.mark.parametrize("changes, field", [
+    ({"pickup": [10**400, 0]}, "missions[0].pickup[0]"),
+    ({"weight": 10**400}, "missions[1].weight"),
+    ({"pickup": [2e154, 0.0]}, "missions[0].pickup"),
+    ({"pickup": [1e308, 1e308]}, "missions[0].pickup"),
+    ({"depot": [1e200, 0.0]}, "drones[0].depot"),
+    ({"speed": 1e-320}, "speed"),
+    ({"capacity": 1e-320}, "capacity"),
+    ({"unknown_extra": float("nan")}, "unknown_extra"),
+    ({"pickup_time": 1e300}, "pickup_time"),
+])
+def test_values_that_cannot_be_computed_are_refused_by_name(tmp_path, changes, field):
+    p = _problem_with(tmp_path, **changes)
+    for argv in (["solve", str(p), "-q", "--max-iterations", "10"], ["evaluate", str(p), str(p)]):
+        code, _, err = run(argv)
+        assert code == 2 and field in err, err
+        assert_refused_or_fine(code, err)
+
+
+def test_nesting_a_hundred_thousand_deep(tmp_path):
+    p = tmp_path / "p.json"
+    p.write_text("[" * 100_000 + "]" * 100_000)
+    code, _, err = run(["solve", str(p), "-q"])
+    assert code == 2 and "nested more than" in err
+
+
+@pytest.mark.parametrize("argv, flag", [
+    (["solve", "P", "--time-limit", "1e20"], "--time-limit"),
+    (["solve", "P", "--seed", str(2**70)], "--seed"),
+    (["solve", "P", "--max-iterations", str(2**70)], "--max-iterations"),
+    (["solve", "P", "--solver", "exact", "--param", "time_limit=abc"], "time_limit"),
+    (["solve", "P", "--solver", "saga", "--param", "sa_elite=99"], "sa_elite"),
+    (["solve", "P", "--solver", "saga", "--param", "population=0"], "population"),
+    (["solve", "P", "--solver", "lns", "--param", "chains=1000000000"], "chains"),
+    (["simulate", "P", "S", "--latency-ms", "inf"], "--latency-ms"),
+    (["simulate", "P", "S", "--latency-ms", "1e12"], "--latency-ms"),
+    (["experiment", "table2", "--instances", "0"], "--instances"),
+    (["experiment", "table2", "--sizes", "2,-3"], "--sizes"),
+    (["experiment", "table2", "--seed", "-1"], "--seed"),
+    (["experiment", "table2", "--workers", "0"], "--workers"),
+    (["experiment", "sim-vs-predicted", "--trials", "0"], "--trials"),
+])
+def test_options_out_of_range_are_refused_by_name(tmp_path, argv, flag):
+    (tmp_path / "p.json").write_text(json.dumps(GOOD_PROBLEM))
+    (tmp_path / "s.json").write_text(json.dumps(GOOD_SOLUTION))
+    argv = [str(tmp_path / "p.json") if a == "P" else str(tmp_path / "s.json") if a == "S" else a for a in argv]
+    code, _, err = run(argv + ["-o", str(tmp_path / "out")] if argv[0] == "experiment" else argv)
+    assert code == 2 and flag in err, err
+    assert_refused_or_fine(code, err)
+
+
+def test_evaluate_json_is_strict(tmp_path):
+    (tmp_path / "p.json").write_text(json.dumps(GOOD_PROBLEM))
+    (tmp_path / "s.json").write_text(json.dumps(GOOD_SOLUTION))
+    code, out, _ = run(["evaluate", str(tmp_path / "p.json"), str(tmp_path / "s.json"), "--json"])
+    assert code == 0
+    json.loads(out, parse_constant=lambda c: pytest.fail(f"{c} in JSON output"))
+
+
+# ---- files: never lost, never half-written, special files written into, not replaced
+
+
+def test_output_into_a_device_symlink_and_a_kept_mode(tmp_path):
+    (tmp_path / "p.json").write_text(json.dumps(GOOD_PROBLEM))
+    p = str(tmp_path / "p.json")
+    # A device node stays a device node.
+    code, _, err = run(["solve", p, "--max-iterations", "10", "-q", "-o", "/dev/null"])
+    assert code == 0, err
+    assert stat.S_ISCHR(os.stat("/dev/null").st_mode)
+    # A symlink stays a link; its target gets the plan.
+    target = tmp_path / "target.json"
+    target.write_text("old")
+    os.chmod(target, 0o640)
+    link = tmp_path / "link.json"
+    link.symlink_to(target)
+    assert run(["solve", p, "--max-iterations", "10", "-q", "-o", str(link)])[0] == 0
+    assert link.is_symlink() and json.loads(target.read_text())["format"] == "uvrp-solution/1"
+    assert stat.S_IMODE(os.stat(target).st_mode) == 0o640
+
+
+def test_a_failed_run_leaves_an_existing_output_as_it_was(tmp_path):
+    bad = tmp_path / "bad.json"
+    bad.write_text('{"format": "uvrp-problem/1", "capacity": 1, "speed": 0}')
+    out = tmp_path / "out.json"
+    out.write_text("precious")
+    code, _, err = run(["solve", str(bad), "-q", "-o", str(out)])
+    assert code == 2 and out.read_text() == "precious"
+    assert not [f for f in os.listdir(tmp_path) if f.endswith(".tmp")]
+
+
+def test_a_directory_as_output_is_refused(tmp_path):
+    (tmp_path / "p.json").write_text(json.dumps(GOOD_PROBLEM))
+    code, _, err = run(["solve", str(tmp_path / "p.json"), "-q", "--max-iterations", "5", "-o", str(tmp_path)])
+    assert code == 2 and "directory" in err
+
+
+# ---- Ctrl-C: the first stops the search and writes the best plan, the second aborts
+
+
+def _interrupt(argv: list[str], tmp_path: Path, signals: int) -> tuple[subprocess.CompletedProcess, Path]:
+    import time
+
+    p = tmp_path / "p.json"
+    assert run(["generate", "-n", "8", "-m", "400", "--seed", "2", "-q", "-o", str(p)])[0] == 0
+    out = tmp_path / "out.json"
+    proc = subprocess.Popen([sys.executable, "-m", "uvrp.cli", "solve", str(p), *argv, "-o", str(out)],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    time.sleep(3)  # imports and the start of the search (the time limit is far away)
+    for _ in range(signals):
+        proc.send_signal(signal.SIGINT)
+        time.sleep(0.05)
+    stdout, stderr = proc.communicate(timeout=HANG_S)
+    return subprocess.CompletedProcess(proc.args, proc.returncode, stdout, stderr), out
+
+
+@pytest.mark.parametrize("solver", ["lns", "saga"])
+def test_first_ctrl_c_writes_the_best_plan_so_far(tmp_path, solver):
+    # Budgets far beyond the 3 s before the interrupt.
+    budget = ["--param", "ga_iterations=1000000"] if solver == "saga" else []
+    done, out = _interrupt(["--solver", solver, "--time-limit", "60", *budget], tmp_path, signals=1)
+    assert done.returncode == 130, done.stderr
+    assert "Traceback" not in done.stderr and "Exception ignored" not in done.stderr
+    saved = json.loads(out.read_text())
+    assert saved["interrupted"] is True
+    problem = read_problem(tmp_path / "p.json")
+    assert evaluate(problem, read_solution(out, problem)).objective.cost == pytest.approx(saved["objective"]["cost"])
+
+
+def test_second_ctrl_c_aborts_without_writing(tmp_path):
+    done, out = _interrupt(["--time-limit", "60"], tmp_path, signals=2)
+    assert done.returncode in (130, 0) and "Traceback" not in done.stderr
+    # Either the second signal came before the plan was written (nothing written) or after.
+    if out.exists():
+        json.loads(out.read_text())
