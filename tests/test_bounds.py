@@ -5,7 +5,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 import reference
-from uvrp import Drone, Mission, Problem, generate, solve
+from uvrp import Drone, Mission, Problem, UvrpError, generate, solve
 from uvrp.bounds import lower_bound
 
 coord = st.floats(0.0, 4.0, allow_nan=False, allow_infinity=False)
@@ -23,10 +23,11 @@ def small_problems(draw):
 
 
 @settings(max_examples=40, deadline=None)
-@given(small_problems(), st.sampled_from([0.0, 0.2, 0.9]))
-def test_bounds_never_exceed_the_brute_force_optimum(problem, mu):
+@given(small_problems(), st.floats(0.0, 1.0), st.sampled_from([None, 0.0, 1e-4, 1.0]))
+def test_bounds_never_exceed_the_brute_force_optimum(problem, mu, time_limit):
+    # Whatever time the bound is given (none at all included), it stays valid.
     values = [reference.evaluate(problem, s) for s in reference.all_solutions(problem)]
-    b = lower_bound(problem, mu)
+    b = lower_bound(problem, mu, time_limit=time_limit)
     tol = 1e-9 * (1 + max(d + t for d, t in values))
     assert b.distance <= min(d for d, _ in values) + tol
     assert b.time <= min(t for _, t in values) + tol
@@ -54,3 +55,32 @@ def test_gap_of_a_free_plan_is_zero():
     b = lower_bound(generate("paper", drones=2, missions=3, seed=0))
     assert b.gap(0.0) == 0.0
     assert math.isclose(b.gap(2 * b.cost), 0.5)
+
+
+def test_a_time_limit_only_weakens_the_bound():
+    p = generate("paper", drones=20, missions=300, seed=1)
+    full = lower_bound(p)
+    for limit in (0.0, 0.01, 10.0):
+        b = lower_bound(p, time_limit=limit)
+        assert 0.0 <= b.distance <= full.distance and 0.0 <= b.time <= full.time
+
+
+@pytest.mark.parametrize("limit", [-1.0, float("nan"), float("inf"), True, "1"])
+def test_bound_time_limit_is_checked(limit):
+    with pytest.raises(UvrpError, match="time_limit"):
+        lower_bound(generate("paper", drones=2, missions=3, seed=0), time_limit=limit)
+
+
+def test_modules_below_solve_do_not_import_it():
+    # `solve` imports `exact`, one way; `exact` and the shared modules import neither.
+    import ast
+    from pathlib import Path
+
+    import uvrp
+
+    package = Path(uvrp.__file__).parent
+    for name, forbidden in [("exact", {"solve"}), ("engine_solvers", {"solve", "exact"}),
+                            ("result", {"solve", "exact", "engine_solvers"}), ("bounds", {"solve", "exact", "result"})]:
+        tree = ast.parse((package / f"{name}.py").read_text())
+        imported = {node.module for node in ast.walk(tree) if isinstance(node, ast.ImportFrom) and node.level == 1}
+        assert not imported & forbidden, name

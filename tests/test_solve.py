@@ -128,3 +128,114 @@ def test_lns_beats_saga_and_stops_when_told(paper_small):
     r = solve(generate(drones=20, missions=300, seed=0), "lns", progress=stop)
     assert seen and r.stopped_early
     r.solution.check(generate(drones=20, missions=300, seed=0))
+
+
+@pytest.mark.parametrize("argument, value", [
+    ("seed", 2**70), ("seed", 2**64), ("seed", -1), ("seed", True), ("seed", 1.0), ("seed", "3"),
+    ("max_iterations", 2**70), ("max_iterations", 0), ("max_iterations", True), ("max_iterations", 2.5),
+    ("time_limit", 1e20), ("time_limit", float("inf")), ("time_limit", float("nan")), ("time_limit", -1.0),
+    ("time_limit", True), ("time_limit", "5"), ("time_limit", 10**400),
+])
+@pytest.mark.parametrize("solver", ["saga", "exact"])
+def test_arguments_are_checked_at_the_edge(line_pair, solver, argument, value):
+    if solver == "exact" and argument == "max_iterations":
+        value = 5  # exact refuses any iteration limit, by name
+    with pytest.raises(UvrpError, match=f"^{argument}: ") as e:
+        solve(line_pair, solver, **{argument: value})
+    assert "\n" not in str(e.value)
+
+
+def test_largest_accepted_arguments_work(line_pair):
+    r = solve(line_pair, "random", seed=2**64 - 1, max_iterations=2**64 - 1, time_limit=1e7)
+    assert r.seed == 2**64 - 1 and r.solution.order == (0,)
+
+
+@pytest.mark.parametrize("params, named", [
+    ([("population", 5)], "params"), ({3: 1}, "params"),
+    ({"population": True}, "population"), ({"population": 2**70}, "population"),
+    ({"population": -1}, "population"), ({"population": "many"}, "population"),
+    ({"population": 2.5}, "population"),
+])
+def test_params_are_a_mapping_of_checked_values(line_pair, params, named):
+    with pytest.raises(UvrpError, match=named) as e:
+        solve(line_pair, "random", params=params)
+    assert "\n" not in str(e.value)
+
+
+@pytest.mark.parametrize("value", [float("nan"), float("inf"), True, "0.9", 10**400])
+def test_float_params_must_be_finite_numbers(paper_small, value):
+    with pytest.raises(UvrpError, match="saga: parameter 'cooling'"):
+        solve(paper_small, "saga", params={"cooling": value})
+
+
+def test_engine_refusals_name_the_solver(paper_small):
+    with pytest.raises(UvrpError, match="^saga: .*mutation_rate"):
+        solve(paper_small, "saga", params={"mutation_rate": 2.0})
+    with pytest.raises(UvrpError, match="^lns: unknown parameter 'bogus'"):
+        solve(paper_small, "lns", params={"bogus": 1})
+
+
+@pytest.fixture
+def slow_bound(monkeypatch):
+    """The engine's bound made 0.3 s slower, and every call recorded with its time budget."""
+    import time
+
+    import uvrp.bounds
+
+    calls = []
+    real = uvrp.bounds._engine_bounds
+
+    def slow(problem, time_limit):
+        calls.append(time_limit)
+        time.sleep(0.3)
+        return real(problem, time_limit)
+
+    monkeypatch.setattr(uvrp.bounds, "_engine_bounds", slow)
+    return calls
+
+
+@pytest.mark.parametrize("solver", ["random", "saga", "lns", "exact"])
+def test_runtime_is_the_whole_call_and_the_bound_is_computed_once(paper_small, slow_bound, solver):
+    limit = {"exact": 1.0}.get(solver)
+    r = solve(paper_small, solver, seed=0, max_iterations=None if solver == "exact" else 20, time_limit=limit)
+    assert len(slow_bound) == 1
+    assert r.runtime_s >= 0.3  # the bound's time is part of the call's
+
+
+def test_the_bound_gets_a_share_of_the_time_limit(paper_small, slow_bound):
+    solve(paper_small, "lns", seed=0, time_limit=2.0)
+    solve(paper_small, "lns", seed=0, max_iterations=10)
+    assert 0.0 <= slow_bound[0] <= 0.2 and slow_bound[1] is None
+
+
+def test_progress_and_history_are_on_the_calls_clock(paper_small):
+    seen = []
+    r = solve(paper_small, "lns", seed=0, max_iterations=200_000, progress=seen.append)
+    times = [p.elapsed_s for p in seen] + [t for _, t, _ in r.history]
+    assert seen and all(0.0 <= t <= r.runtime_s for t in times)
+    assert [p.elapsed_s for p in seen] == sorted(p.elapsed_s for p in seen)
+
+
+def test_a_bound_that_proves_the_plan_makes_it_optimal(line_pair, paper_small):
+    # One mission that needs both drones: the engine's bound is the plan itself.
+    assert solve(line_pair, "lns", seed=0).optimal
+    r = solve(paper_small, "random", seed=0)
+    assert not r.optimal and r.gap > 0.0
+
+
+def test_callback_errors_are_not_mistaken_for_engine_errors(paper_small):
+    def bad_value(p):
+        raise ValueError("mine")
+
+    with pytest.raises(ValueError, match="^mine$") as e:
+        solve(generate(drones=20, missions=300, seed=0), "saga", progress=bad_value)
+    assert not isinstance(e.value, UvrpError)
+
+
+def test_public_api_is_unchanged():
+    import uvrp
+
+    for name in ("solve", "Result", "Progress", "default_params", "SOLVERS", "DEFAULT_SOLVER"):
+        assert hasattr(uvrp, name)
+    assert uvrp.SOLVERS == ("random", "saga", "lns", "exact")
+    assert uvrp.solve.__module__ == "uvrp.solve" and uvrp.Result.__module__ == "uvrp.result"
