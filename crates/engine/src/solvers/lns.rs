@@ -749,6 +749,18 @@ mod tests {
     }
 
     #[test]
+    fn a_construction_stopped_at_once_still_returns_a_whole_valid_plan() {
+        let p = instance(5, 2000, 8);
+        let mut asked = 0;
+        let s = earliest_start_plan(&p, &mut || {
+            asked += 1;
+            false
+        });
+        assert_eq!(asked, 1);
+        check(&p, &s).unwrap();
+    }
+
+    #[test]
     fn grid_neighbours_are_the_nearest() {
         for (n, m, seed) in [(2, 1, 1), (2, 2, 2), (3, 40, 3), (3, 300, 4)] {
             let p = instance(n, m, seed);

@@ -223,8 +223,9 @@ impl Eq for StartKey {}
 /// re-computations instead of O(m^2 n).
 ///
 /// `proceed()` is asked every few hundred re-computations; once it says no, the missions left
-/// are appended in index order, each with its earliest-arriving group (O(m n), a moment), so a
-/// stopped or timed-out construction still returns a whole plan.
+/// follow in the order of their last known (possibly stale) starts, each with its
+/// earliest-arriving group (O(m n), a moment), so a stopped or timed-out construction still
+/// returns a whole, reasonable plan.
 pub(crate) fn earliest_start_plan(p: &Problem, proceed: &mut dyn FnMut() -> bool) -> Solution {
     let m = p.num_missions();
     let offsets = p.offsets();
@@ -249,11 +250,10 @@ pub(crate) fn earliest_start_plan(p: &Problem, proceed: &mut dyn FnMut() -> bool
     while let Some(stale) = heap.pop() {
         recomputed = recomputed.wrapping_add(1);
         if recomputed % 256 == 0 && !proceed() {
+            // The rest in the order of their last known starts, without re-computing them.
             heap.push(stale);
-            let mut rest: Vec<usize> = heap.into_iter().map(|k| k.mission).collect();
-            rest.sort_unstable();
-            for i in rest {
-                fly(&mut walk, i, &mut order);
+            while let Some(k) = heap.pop() {
+                fly(&mut walk, k.mission, &mut order);
             }
             break;
         }
