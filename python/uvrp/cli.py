@@ -94,7 +94,7 @@ class _Parser(argparse.ArgumentParser):
     """An argparse parser whose errors are one line (no usage block), exit code 2."""
 
     def error(self, message: str) -> NoReturn:
-        self.exit(2, f"uvrp: error: {message} (see: {self.prog} --help)\n")
+        self.exit(2, f"uvrp: error: {_one_line(message)} (see: {self.prog} --help)\n")
 
 
 # ---- Ctrl-C: the first one stops the search and keeps its best plan, a second one aborts.
@@ -401,15 +401,21 @@ def build_parser() -> argparse.ArgumentParser:
     return p
 
 
+def _one_line(message: str) -> str:
+    """A message that stays on one line whatever a user put in a file name or a key."""
+    return "".join(ch if ch.isprintable() else ch.encode("unicode_escape").decode("ascii") for ch in message)
+
+
 def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
     try:
         return args.func(args)
     except UvrpError as e:
-        print(f"uvrp: error: {e}", file=sys.stderr)
+        print(f"uvrp: error: {_one_line(str(e))}", file=sys.stderr)
         return 2
     except OSError as e:
-        print(f"uvrp: error: {e.filename or ''}: {e.strerror or e}", file=sys.stderr)
+        where = f"{e.filename}: " if e.filename else ""
+        print(f"uvrp: error: {_one_line(f'{where}{e.strerror or e}')}", file=sys.stderr)
         return 2
     except MemoryError:
         print("uvrp: error: out of memory (the instance or an option is too large for this machine)", file=sys.stderr)

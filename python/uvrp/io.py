@@ -97,7 +97,7 @@ def _check_numbers(data: Any, path: Path, err: type[UvrpError]) -> None:
     while stack:
         value, where = stack.pop()
         if isinstance(value, dict):
-            stack.extend((v, f"{where}.{k}" if where else str(k)) for k, v in value.items())
+            stack.extend((v, _member(where, k)) for k, v in value.items())
         elif isinstance(value, list):
             stack.extend((v, f"{where}[{j}]") for j, v in enumerate(value))
         elif isinstance(value, float) and not math.isfinite(value):
@@ -107,6 +107,13 @@ def _check_numbers(data: Any, path: Path, err: type[UvrpError]) -> None:
 
 
 _LARGEST_FLOAT = int(sys.float_info.max)
+
+
+def _member(where: str, key: str) -> str:
+    """`where.key`, or `where["key"]` with JSON escapes for a key that is not a plain name."""
+    if key.isidentifier() and key.isascii():
+        return f"{where}.{key}" if where else key
+    return f"{where}[{json.dumps(key)}]"
 
 
 def write_bytes(path: str | os.PathLike[str], data: bytes) -> Path:
