@@ -30,10 +30,20 @@ SUMMARY_KEYS = ("predicted_time_s", "actual_time_s", "collisions", "delivered", 
 """The summary figures the page shows."""
 
 
+def _clip(text: str, limit: int) -> str:
+    """One line of at most `limit` characters."""
+    text = " ".join(text.split())
+    return text if len(text) <= limit else text[: limit - 3] + "..."
+
+
+def _key(key: Any) -> str:
+    """A free-form key as it appears in a message (quoted unless it is a plain name)."""
+    return key if type(key) is str and key.isidentifier() and len(key) <= 40 else _show(key)
+
+
 def _show(value: Any) -> str:
     """A short rendering of a bad value for a one-line message."""
-    text = repr(value)
-    return text if len(text) <= 40 else text[:37] + "..."
+    return _clip(repr(value), 40)
 
 
 def _fail(where: str, what: str, value: Any) -> UvrpError:
@@ -99,10 +109,10 @@ def _problem(log: dict) -> Any:
     data = _field(log, "problem", "")
     try:
         return problem_from_dict(data)
-    except UvrpError as e:
-        raise UvrpError(f"problem: {e}") from None
+    except UvrpError as e:  # clipped: the message may quote the whole bad value
+        raise UvrpError(_clip(f"problem: {e}", 200)) from None
     except (ValueError, TypeError, OverflowError) as e:  # numbers a float cannot hold, and the like
-        raise UvrpError(f"problem: not a valid problem ({e})") from None
+        raise UvrpError(_clip(f"problem: not a valid problem ({e})", 200)) from None
 
 
 def _frames(value: Any, n: int, m: int) -> list[dict[str, Any]]:
@@ -153,7 +163,7 @@ def _events(value: Any) -> list[dict[str, Any]]:
         clean = {"t": _time(_field(event, "t", where), f"{where}.t"), "kind": kind}
         for key, v in event.items():
             if key not in clean:
-                clean[str(key)] = _plain(v, f"{where}.{key}", 1)
+                clean[str(key)] = _plain(v, f"{where}.{_key(key)}", 1)
         out.append(clean)
     return sorted(out, key=lambda e: e["t"])
 
@@ -169,7 +179,7 @@ def _plain(value: Any, where: str, depth: int) -> Any:
     if type(value) is list:
         return [_plain(v, f"{where}[{j}]", depth + 1) for j, v in enumerate(value)]
     if type(value) is dict:
-        return {str(k): _plain(v, f"{where}.{k}", depth + 1) for k, v in value.items()}
+        return {str(k): _plain(v, f"{where}.{_key(k)}", depth + 1) for k, v in value.items()}
     raise _fail(where, "must be a JSON value", value)
 
 

@@ -76,23 +76,26 @@ class _Track:
 
 
 def _frame_times(tl: Timeline, tracks: list[_Track], rate_hz: float) -> list[float]:
-    """Every leg's start and end (and each landing), or an even sampling if they are too many."""
-    exact = {0.0, round(tl.makespan, 3)}
+    """Every leg's start and end (and each landing), or an even sampling if they are too many.
+    Frames are taken at the exact times (a frame a hair before a lift would miss the group)
+    and logged to the millisecond, one per millisecond at most."""
+    ends = [0.0, tl.makespan]
     for track in tracks:
-        exact.update(round(leg.t0, 3) for leg in track.legs)
+        ends += [leg.t0 for leg in track.legs]
         if track.legs:
-            exact.update((round(track.end, 3), round(track.end + LANDING_S, 3)))
+            ends += [track.end, track.end + LANDING_S]
+    exact = {round(t, 3): t for t in sorted(ends)}  # the latest time of each millisecond
     budget = max(2, MAX_PREDICTED_POSITIONS // max(1, len(tracks)))
     if len(exact) <= budget:
-        return sorted(exact)
-    end = max(exact)
+        return sorted(exact.values())
+    end = max(ends)
     steps = max(1, min(budget - 1, int(end * rate_hz)))
-    return [round(end * j / steps, 3) for j in range(steps + 1)]
+    return [end * j / steps for j in range(steps + 1)]
 
 
 def _frame(t: float, tracks: list[_Track]) -> dict[str, Any]:
     states = [track.at(t) for track in tracks]
-    return {"t": t, "positions": [p for p, _ in states], "groups": [g for _, g in states]}
+    return {"t": round(t, 3), "positions": [p for p, _ in states], "groups": [g for _, g in states]}
 
 
 def replay_html(log: dict[str, Any], title: str = "uvrp replay") -> str:
