@@ -31,6 +31,8 @@ def mean_ci(values: Sequence[float], confidence: float = 0.95) -> tuple[float, f
     """Mean and the half-width of its two-sided confidence interval (0 for one value)."""
     if not values:
         raise ValueError("values: empty")
+    if not 0.0 < confidence < 1.0:
+        raise ValueError(f"confidence: must be in (0, 1), got {confidence}")
     mean = fmean(values)
     if len(values) < 2:
         return mean, 0.0
