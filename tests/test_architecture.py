@@ -12,24 +12,26 @@ import pytest
 ROOT = Path(__file__).resolve().parent.parent / "python"
 PACKAGE = "uvrp"
 
-#: Cycles known to exist in files this test's author does not own, each as its sorted modules.
-#: Empty it as they are fixed; a listed cycle that no longer exists fails the test too.
+#: Cycles tolerated while they are being removed, each as its sorted modules (none today). A
+#: listed cycle that no longer exists fails the test, so the list cannot go stale.
 KNOWN_CYCLES: set[tuple[str, ...]] = set()
 
 
-def module_name(path: Path) -> str:
-    parts = list(path.relative_to(ROOT).with_suffix("").parts)
+def module_name(path: Path, root: Path = ROOT) -> str:
+    parts = list(path.relative_to(root).with_suffix("").parts)
     if parts[-1] == "__init__":
         parts.pop()
     return ".".join(parts)
 
 
-def package_modules() -> dict[str, Path]:
-    return {module_name(p): p for p in sorted((ROOT / PACKAGE).rglob("*.py"))}
+def package_modules(root: Path = ROOT, package: str = PACKAGE) -> dict[str, Path]:
+    return {module_name(p, root): p for p in sorted((root / package).rglob("*.py"))}
 
 
-def _is_module(name: str, modules: dict[str, Path]) -> bool:
-    return name in modules or any((ROOT / Path(*name.split("."))).parent.glob(name.rsplit(".", 1)[-1] + ".*.so"))
+def _is_module(name: str, modules: dict[str, Path], root: Path) -> bool:
+    """A module of the package: a Python file, or a compiled extension such as uvrp._engine."""
+    *package, last = name.split(".")
+    return name in modules or any(root.joinpath(*package).glob(f"{last}.*.so"))
 
 
 def _base(module: str, is_package: bool, level: int) -> str:
@@ -38,7 +40,7 @@ def _base(module: str, is_package: bool, level: int) -> str:
     return ".".join(parts[: len(parts) - (level - 1)])
 
 
-def imports_of(module: str, path: Path, modules: dict[str, Path]) -> set[str]:
+def imports_of(module: str, path: Path, modules: dict[str, Path], root: Path = ROOT) -> set[str]:
     """The package's modules that `module` imports anywhere in its source."""
     found: set[str] = set()
     is_package = path.name == "__init__.py"
@@ -50,13 +52,13 @@ def imports_of(module: str, path: Path, modules: dict[str, Path]) -> set[str]:
             source = ".".join(x for x in (base, node.module or "") if x)
             for alias in node.names:
                 candidate = f"{source}.{alias.name}"
-                found.add(candidate if _is_module(candidate, modules) else source)
+                found.add(candidate if _is_module(candidate, modules, root) else source)
     return {name for name in found if name in modules and name != module}
 
 
-def import_graph() -> dict[str, set[str]]:
-    modules = package_modules()
-    return {name: imports_of(name, path, modules) for name, path in modules.items()}
+def import_graph(root: Path = ROOT, package: str = PACKAGE) -> dict[str, set[str]]:
+    modules = package_modules(root, package)
+    return {name: imports_of(name, path, modules, root) for name, path in modules.items()}
 
 
 def cycles(graph: dict[str, set[str]]) -> list[list[str]]:
@@ -112,12 +114,34 @@ def _cycle_through(component: list[str], graph: dict[str, set[str]]) -> list[str
     raise AssertionError(f"not a cycle: {component}")
 
 
-def test_the_graph_sees_every_kind_of_import():
+def test_the_graph_sees_every_kind_of_import(tmp_path):
+    files = {
+        "pkg/__init__.py": "from .a import x\n",
+        "pkg/a.py": "from typing import TYPE_CHECKING\nif TYPE_CHECKING:\n    from .sub.c import C\n",
+        "pkg/b.py": "def f():\n    from . import a\n    import pkg.sub\n",
+        "pkg/sub/__init__.py": "from .. import b\nfrom ..a import x\n",
+        "pkg/sub/c.py": "from . import d\nfrom pkg import VERSION\nimport os\n",
+        "pkg/sub/d.py": "",
+    }
+    for name, text in files.items():
+        (tmp_path / name).parent.mkdir(parents=True, exist_ok=True)
+        (tmp_path / name).write_text(text)
+    assert import_graph(tmp_path, "pkg") == {
+        "pkg": {"pkg.a"},                          # from .a import ... in a package
+        "pkg.a": {"pkg.sub.c"},                    # under TYPE_CHECKING
+        "pkg.b": {"pkg.a", "pkg.sub"},             # inside a function; from . import module
+        "pkg.sub": {"pkg.b", "pkg.a"},             # two dots
+        "pkg.sub.c": {"pkg.sub.d", "pkg"},         # a name that is not a module: the package
+        "pkg.sub.d": set(),
+    }
+    assert sorted(cycles(import_graph(tmp_path, "pkg"))) == [["pkg", "pkg.a", "pkg.sub.c", "pkg"],
+                                                           ["pkg.b", "pkg.sub", "pkg.b"]]
+
+
+def test_the_real_graph_is_read():
     graph = import_graph()
-    assert "uvrp.errors" in graph["uvrp"]                 # from .errors import ... in a package
-    assert "uvrp.io" in graph["uvrp.plotting._io"]       # from ..io import ... (two dots)
-    assert "uvrp.tables" in graph["uvrp.plotting.pareto"]  # under TYPE_CHECKING
-    assert "uvrp.sim" in graph["uvrp.experiments.sim_vs_predicted"]  # inside a function
+    assert "uvrp.errors" in graph["uvrp"] and "uvrp.io" in graph["uvrp.plotting._io"]
+    assert "uvrp._engine" not in graph  # the compiled engine has no Python imports
 
 
 def test_cycle_finder_names_the_cycle():
