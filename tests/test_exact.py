@@ -110,6 +110,16 @@ def test_exact_refuses_instances_too_big_to_model():
     with pytest.raises(UvrpError, match="literals") as e:
         solve(p, "exact", time_limit=5.0)
     assert "\n" not in str(e.value)
+    small = generate("paper", drones=20, missions=40, seed=0)
+    with pytest.raises(UvrpError, match="literals"):
+        solve(small, "exact", time_limit=5.0, params={"workers": 8})  # a copy of the model each
+
+
+def test_exact_without_time_for_its_model_returns_the_warm_start():
+    p = generate("paper", drones=20, missions=40, seed=0)
+    r = solve(p, "exact", seed=0, time_limit=0.5)
+    r.solution.check(p)
+    assert r.stopped_early and r.iterations == 0 and r.bound.cost <= r.cost
 
 
 def test_model_literals_counts_the_models_booleans():
@@ -122,15 +132,16 @@ def test_model_literals_counts_the_models_booleans():
 
 def test_largest_accepted_instances_are_within_the_limit():
     # The limit admits sizes people use exact for, and the refusal is what decides.
-    assert exact.model_literals(4, 12) < exact.MAX_LITERALS
-    for n, m in [(1, 500), (5, 223), (10, 157), (20, 111), (100, 49)]:
-        fits = exact.model_literals(n, m) <= exact.MAX_LITERALS
+    assert 2 * exact.model_literals(4, 12) < exact.MAX_LITERALS
+    for n, m in [(1, 157), (1, 158), (20, 48), (20, 49), (100, 21), (100, 22)]:
+        literals = n * (m + 1) ** 2 + m * (m - 1)  # by hand: memberships, arcs, idle; pairs
         p = generate("paper", drones=n, missions=m, seed=0)
-        if not fits:
-            with pytest.raises(UvrpError, match="literals"):
-                exact.check_size(p)
-        else:
-            exact.check_size(p)
+        for workers in (1, 2, 4):
+            if literals * workers > exact.MAX_LITERALS:
+                with pytest.raises(UvrpError, match="literals"):
+                    exact.check_size(p, workers)
+            else:
+                exact.check_size(p, workers)
 
 
 def _running_cp_sat_threads():

@@ -25,12 +25,15 @@ optimum. CP-SAT's status is not trusted for this. The integer rounding can take 
 one unit per floored leg or duration and one `K`-th of the largest `J` through the weights,
 about 1e-9 of the largest `J` each, so on small instances the claim can be met for any mu.
 
-Size. The model has about `n (m + 1)^2` per-drone literals and `m (m - 1)` pair literals;
-instances above `MAX_LITERALS` are refused before anything is built (1,000 missions once
-took 7.4 GB). Time. The call's time limit (or the `time_limit` parameter) bounds everything:
-the engine's bound (at most 10%), a short `lns` warm start, the model and CP-SAT, which runs in
-a worker thread while the calling thread reports progress every 0.1 s and stops CP-SAT when
-the callback returns False, the time is up, or Ctrl-C arrives.
+Size. The model has `n (m + 1)^2` per-drone literals and `m (m - 1)` pair literals, and every
+CP-SAT worker holds a copy: instances whose literals times workers exceed `MAX_LITERALS` are
+refused before anything is built (1,000 missions once took 7.4 GB).
+
+Time. The call's time limit (or the `time_limit` parameter) bounds everything: the engine's
+bound (at most 10%), a short `lns` warm start, building the model, and CP-SAT, which runs in a
+worker thread while the calling thread reports progress every 0.1 s and stops CP-SAT when the
+callback returns False, the time is up, or Ctrl-C arrives. If building the model would not
+leave CP-SAT any time, `lns` gets all of it instead.
 """
 
 from __future__ import annotations
@@ -51,9 +54,11 @@ from .result import OPTIMALITY_TOLERANCE, Progress, ProgressCallback, Result, pr
 
 DEFAULT_PARAMS = {"workers": 2, "hint_time": 0.2, "time_limit": 60.0}
 
-MAX_LITERALS = 250_000
-"""Largest model accepted, in Boolean literals (`model_literals`). Measured: the largest
-accepted instances build and start solving in about 0.5 GB (see `tests/test_exact.py`)."""
+MAX_LITERALS = 100_000
+"""Largest model accepted, in Boolean literals (`model_literals`) times CP-SAT workers (each
+worker holds its own copy of the model). Measured at the default 2 workers (50,000 literals:
+20 drones x 48 missions, 100 x 21): the model builds in 0.28 GB and the process peaks at
+0.75 GB after a 60 s search; at 100,000 literals it reached 1.25 GB."""
 UNIT_BITS = 30
 OBJECTIVE_BITS = 60
 FLOAT_SLACK = 1e-12
@@ -61,6 +66,10 @@ FLOAT_SLACK = 1e-12
 BOUND_SHARE = 0.1
 """The engine bound's share of the time limit."""
 POLL_S = 0.1
+BUILD_S_PER_LITERAL = 70e-6
+"""Building the model in Python (measured 32-67 us per literal on a busy 2-core machine)."""
+LOAD_S_PER_LITERAL = 5e-6
+"""CP-SAT reading the model before it looks at its time limit (measured 1.2 s at 250,000)."""
 
 
 def check_params(given: dict[str, Any]) -> dict[str, Any]:
@@ -82,13 +91,20 @@ def model_literals(num_drones: int, num_missions: int) -> int:
     return num_drones * (num_missions + 1) ** 2 + num_missions * (num_missions - 1)
 
 
-def check_size(problem: Problem) -> None:
+def check_size(problem: Problem, workers: int = DEFAULT_PARAMS["workers"]) -> None:
     literals = model_literals(problem.num_drones, problem.num_missions)
-    if literals > MAX_LITERALS:
+    if literals * workers > MAX_LITERALS:
         raise UvrpError(
-            f"exact: {problem.num_drones} drones x {problem.num_missions} missions need {literals:,} literals,"
-            f" more than the {MAX_LITERALS:,} the exact solver models in memory; use lns"
+            f"exact: {problem.num_drones} drones x {problem.num_missions} missions need {literals:,} literals"
+            f" per worker, more than the {MAX_LITERALS // workers:,} that {workers} worker(s) can hold in memory;"
+            f" use lns"
         )
+
+
+def _model_time(problem: Problem) -> float:
+    """Seconds to build the model and hand it to CP-SAT (an estimate)."""
+    literals = model_literals(problem.num_drones, problem.num_missions)
+    return (BUILD_S_PER_LITERAL + LOAD_S_PER_LITERAL) * literals
 
 
 def solve_exact(
@@ -102,12 +118,14 @@ def solve_exact(
     """CP-SAT, warm-started from a short `lns` run; the result carries CP-SAT's proven bound.
     `clock` is the call's clock; without a limit, the `time_limit` parameter is the limit."""
     params = check_params(given)
-    check_size(problem)
+    check_size(problem, params["workers"])
     if clock.limit is None:
         clock = clock.with_limit(params["time_limit"])
     bound = lower_bound(problem, mu, time_limit=clock.share(BOUND_SHARE))
-    warm = _warm_start(problem, mu, seed, params, progress, clock)
-    if warm is not None and warm.stopped_by_callback:
+    # Too little time to build the model and search: the warm start gets all of it.
+    cp_sat_fits = clock.remaining(keep=finishing_time(problem) + _model_time(problem)) > 0
+    warm = _warm_start(problem, mu, seed, params, progress, clock, cp_sat_fits)
+    if warm is not None and (warm.stopped_by_callback or not cp_sat_fits):
         return _result(problem, mu, seed, params, [warm.solution], bound, _CpSat.nothing(), clock)
     ticker = _Ticker(progress, clock, warm)
     search = _CpSat.run(problem, mu, seed, params, bound, warm, ticker, clock)
@@ -115,11 +133,18 @@ def solve_exact(
     return _result(problem, mu, seed, params, plans or [_any_plan(problem, mu, seed, clock)], bound, search, clock)
 
 
-def _warm_start(problem, mu, seed, params, progress, clock) -> EngineRun | None:
-    """A short `lns` run (at most half the time left) that CP-SAT starts from; it honours the
-    callback like any engine run."""
-    hint_time = min(params["hint_time"], (clock.remaining() or 0.0) / 2)
-    if hint_time <= 0 or problem.num_missions == 0:
+def _warm_start(problem, mu, seed, params, progress, clock, cp_sat_fits: bool) -> EngineRun | None:
+    """A short `lns` run (at most half the time CP-SAT would have) that CP-SAT starts from, or,
+    if CP-SAT does not fit in the time, an `lns` run for all of it. It honours the callback
+    like any engine run."""
+    if problem.num_missions == 0:
+        return None
+    if not cp_sat_fits:
+        return run_engine(problem, "lns", mu, seed, {}, clock.remaining(keep=finishing_time(problem)), None,
+                          progress, clock)
+    search_time = clock.remaining(keep=finishing_time(problem) + _model_time(problem))
+    hint_time = min(params["hint_time"], search_time / 2)
+    if hint_time <= 0:
         return None
     return run_engine(problem, "lns", mu, seed, {}, hint_time, None, progress, clock)
 
@@ -247,7 +272,8 @@ class _CpSat:
         solver.parameters.num_workers = params["workers"]
         solver.parameters.relative_gap_limit = OPTIMALITY_TOLERANCE / 10  # room for the rounding
         solver.parameters.catch_sigint_signal = False  # Ctrl-C is the calling thread's to handle
-        solver.parameters.max_time_in_seconds = clock.remaining(keep=finishing_time(problem) + 0.05)
+        literals = model_literals(problem.num_drones, problem.num_missions)
+        solver.parameters.max_time_in_seconds = clock.remaining(keep=finishing_time(problem) + LOAD_S_PER_LITERAL * literals)
         listener = _new_listener()
         status = _solve_in_thread(solver, built.model, listener,
                                   lambda: ticker.go_on(listener.count, min(best, built.scales.cost(listener.best))))
@@ -328,7 +354,8 @@ class _Model:
             distance_terms += built._add_drone(k, geometry)
             if not go_on():
                 return None
-        built._add_pairs(geometry)
+        if not built._add_pairs(geometry, go_on):
+            return None
         built._add_objective(geometry, distance_terms, bound)
         if hint is not None:
             built._add_hint(hint)
@@ -387,9 +414,10 @@ class _Model:
         self.arc.append(lits)
         return terms
 
-    def _add_pairs(self, g: _Geometry) -> None:
+    def _add_pairs(self, g: _Geometry, go_on) -> bool:
         """Two missions that share a drone (surely so if together they need more than n) run
-        one after the other, with at least the straight flight between them in between."""
+        one after the other, with at least the straight flight between them in between.
+        False if `go_on()` said stop."""
         model, p, m = self.model, self.problem, self.problem.num_missions
         c, n, start, dur = p.required, p.num_drones, self.start, self.dur
         for i in range(m):
@@ -403,6 +431,9 @@ class _Model:
                 else:
                     for k in range(n):
                         model.AddBoolOr([self.x[k, i].Not(), self.x[k, j].Not(), first, second])
+            if not go_on():
+                return False
+        return True
 
     def _add_objective(self, g: _Geometry, distance_terms: list, bound: LowerBound) -> None:
         s, p = self.scales, self.problem

@@ -48,6 +48,7 @@ class Result:
     runtime_s: float
     """Wall time of the whole `solve` call: search, lower bound, checks and evaluation."""
     iterations: int
+    """The solver's own iterations (for `exact`: CP-SAT's improving solutions)."""
     stopped_early: bool
     """A time or iteration limit, or the callback, ended the run before its natural end."""
     history: tuple[tuple[int, float, float], ...] = ()
