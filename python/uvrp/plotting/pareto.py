@@ -34,7 +34,7 @@ def pareto_image(result: ParetoData, fmt: str = "png") -> bytes:
     ax.set_xlabel("J_dist: total distance flown (m)")
     ax.set_ylabel("J_time: makespan (s)")
     ax.set_title(f"Pareto fronts, n={result.drones} drones, m={result.missions} payloads, "
-                 f"{result.runs} runs per mu")
+                 f"{result.runs} run{'s' if result.runs != 1 else ''} per mu")
     ax.grid(alpha=0.3)
     ax.legend(loc="upper right")
     return render(fig, fmt)
