@@ -12,7 +12,7 @@ DEFAULT_MU = 0.2
 
 
 def check_mu(mu: float) -> float:
-    if not isinstance(mu, (int, float)) or not 0.0 <= mu <= 1.0:
+    if isinstance(mu, bool) or not isinstance(mu, (int, float)) or not 0.0 <= mu <= 1.0:
         raise UvrpError(f"mu: must be a number in [0, 1], got {mu}")
     return float(mu)
 
