@@ -177,7 +177,7 @@ def test_engine_refusals_name_the_solver(paper_small):
 
 @pytest.fixture
 def slow_bound(monkeypatch):
-    """The engine's bound made 0.3 s slower, and every call recorded with its time budget."""
+    """The engine's bound made 0.3 s slower; every call recorded as (its time budget, when)."""
     import time
 
     import uvrp.bounds
@@ -186,7 +186,7 @@ def slow_bound(monkeypatch):
     real = uvrp.bounds._engine_bounds
 
     def slow(problem, time_limit):
-        calls.append(time_limit)
+        calls.append((time_limit, time.perf_counter()))
         time.sleep(0.3)
         return real(problem, time_limit)
 
@@ -202,10 +202,19 @@ def test_runtime_is_the_whole_call_and_the_bound_is_computed_once(paper_small, s
     assert r.runtime_s >= 0.3  # the bound's time is part of the call's
 
 
-def test_the_bound_gets_a_share_of_the_time_limit(paper_small, slow_bound):
-    solve(paper_small, "lns", seed=0, time_limit=2.0)
+@pytest.mark.parametrize("solver", ["random", "lns", "exact"])
+def test_the_bound_is_given_no_more_than_what_is_left(paper_small, slow_bound, solver):
+    import time
+
+    before = time.perf_counter()
+    solve(paper_small, solver, seed=0, time_limit=2.0)
+    (budget, at), = slow_bound
+    assert budget is not None and 0.0 <= budget and (at - before) + budget <= 2.0
+
+
+def test_without_a_time_limit_the_bound_has_no_budget(paper_small, slow_bound):
     solve(paper_small, "lns", seed=0, max_iterations=10)
-    assert 0.0 <= slow_bound[0] <= 0.2 and slow_bound[1] is None
+    assert slow_bound[0][0] is None
 
 
 def test_progress_and_history_are_on_the_calls_clock(paper_small):

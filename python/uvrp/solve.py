@@ -3,7 +3,8 @@
 Every argument is checked here, at the edge, with a one-line `UvrpError` naming it.
 `time_limit` bounds the whole call: an engine solver searches for all of it but the lower
 bound's share (`BOUND_SHARE`) and the time to check and evaluate its plan; the bound is
-computed once, after the search, within its share. `Result.runtime_s` is the call's wall time.
+computed once, after the search, in what is left (at least its share). Without a time limit
+the engine caps the bound's work deterministically. `Result.runtime_s` is the call's wall time.
 """
 
 from __future__ import annotations
@@ -86,9 +87,11 @@ def _solve_with_engine(
     clock: Clock,
 ) -> Result:
     given = check_engine_params(solver, given)
-    search_time = clock.remaining(keep=(clock.share(BOUND_SHARE) or 0.0) + finishing_time(problem))
+    finish = finishing_time(problem)
+    search_time = clock.remaining(keep=(clock.share(BOUND_SHARE) or 0.0) + finish)
     run = run_engine(problem, solver, mu, seed, given, search_time, max_iterations, progress, clock)
-    bound_time = clock.share(BOUND_SHARE)
+    # At least its share; all that is left if the search ended sooner (more time, a better bound).
+    bound_time = clock.remaining(keep=finish)
     if run.stopped_by_callback:
         bound_time = min(bound_time if bound_time is not None else BOUND_AFTER_STOP_S, BOUND_AFTER_STOP_S)
     bound = lower_bound(problem, mu, time_limit=bound_time)
