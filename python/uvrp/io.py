@@ -218,7 +218,7 @@ def problem_from_dict(data: Any) -> Problem:
         raise ProblemError("problem: the file must hold a JSON object")
     fmt = data.get("format", PROBLEM_FORMAT)
     if fmt != PROBLEM_FORMAT:
-        raise ProblemError(f"format: expected {PROBLEM_FORMAT!r}, got {fmt!r}")
+        raise ProblemError(f"format: expected {PROBLEM_FORMAT!r}, got {_shown(fmt)}")
     drones = [
         Drone(_point(_field(d, "depot", f"drones[{k}]"), f"drones[{k}].depot"),
               {x: v for x, v in d.items() if x != "depot"})
@@ -287,7 +287,7 @@ def solution_from_dict(data: Any, problem: Problem | None = None) -> Solution:
         raise SolutionError("solution: the file must hold a JSON object")
     fmt = data.get("format", SOLUTION_FORMAT)
     if fmt != SOLUTION_FORMAT:
-        raise SolutionError(f"format: expected {SOLUTION_FORMAT!r}, got {fmt!r}")
+        raise SolutionError(f"format: expected {SOLUTION_FORMAT!r}, got {_shown(fmt)}")
     for key in ("order", "drones"):
         if key not in data:
             raise SolutionError(f"{key}: missing")
