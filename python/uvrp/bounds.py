@@ -55,10 +55,4 @@ def lower_bound(problem: Problem, mu: float = DEFAULT_MU, time_limit: float | No
 
 
 def _engine_bounds(problem: Problem, time_limit: float | None) -> tuple[float, float]:
-    if time_limit is None or not _ENGINE_TAKES_A_TIME_LIMIT:
-        return _engine.lower_bounds(problem.engine)
     return _engine.lower_bounds(problem.engine, time_limit)
-
-
-# Engines built before `lower_bounds(problem, time_limit_s)` existed take the problem only.
-_ENGINE_TAKES_A_TIME_LIMIT = "time_limit" in (getattr(_engine.lower_bounds, "__text_signature__", None) or "")

@@ -126,9 +126,9 @@ def solve_exact(
     cp_sat_fits = clock.remaining(keep=finishing_time(problem) + _model_time(problem)) > 0
     warm = _warm_start(problem, mu, seed, params, progress, clock, cp_sat_fits)
     if warm is not None and (warm.stopped_by_callback or not cp_sat_fits):
-        return _result(problem, mu, seed, params, [warm.solution], bound, _CpSat.nothing(), clock)
+        return _result(problem, mu, seed, params, [warm.solution], bound, _NOT_RUN, clock)
     ticker = _Ticker(progress, clock, warm)
-    search = _CpSat.run(problem, mu, seed, params, bound, warm, ticker, clock)
+    search = _run_cp_sat(problem, mu, seed, params, bound, warm, ticker, clock)
     plans = [s for s in (search.solution, warm.solution if warm else None) if s is not None]
     return _result(problem, mu, seed, params, plans or [_any_plan(problem, mu, seed, clock)], bound, search, clock)
 
@@ -250,34 +250,31 @@ class _Ticker:
         return not self.stopped
 
 
-class _CpSat:
-    """Builds the model, runs CP-SAT in a worker thread and reads its plan back."""
+_NOT_RUN = _Search(None, None, 0, False, "NOT_RUN")
 
-    @staticmethod
-    def nothing() -> _Search:
-        return _Search(None, None, 0, False, "NOT_RUN")
 
-    @staticmethod
-    def run(problem, mu, seed, params, bound: LowerBound, warm: EngineRun | None, ticker: _Ticker,
-            clock: Clock) -> _Search:
-        from ortools.sat.python import cp_model
+def _run_cp_sat(problem, mu, seed, params, bound: LowerBound, warm: EngineRun | None, ticker: _Ticker,
+                clock: Clock) -> _Search:
+    """Builds the model, runs CP-SAT in a worker thread until the time left (less what reading
+    and checking its plan take) and reads its plan and bound back."""
+    from ortools.sat.python import cp_model
 
-        hint = warm.solution if warm is not None else None
-        best = evaluate(problem, hint, mu).objective.cost if hint is not None else math.inf
-        built = _Model.build(problem, mu, bound, hint, lambda: ticker.go_on(0, best))
-        if built is None:
-            return _CpSat.nothing()
-        solver = cp_model.CpSolver()
-        solver.parameters.random_seed = seed % 2**31
-        solver.parameters.num_workers = params["workers"]
-        solver.parameters.relative_gap_limit = OPTIMALITY_TOLERANCE / 10  # room for the rounding
-        solver.parameters.catch_sigint_signal = False  # Ctrl-C is the calling thread's to handle
-        literals = model_literals(problem.num_drones, problem.num_missions)
-        solver.parameters.max_time_in_seconds = clock.remaining(keep=finishing_time(problem) + LOAD_S_PER_LITERAL * literals)
-        listener = _new_listener()
-        status = _solve_in_thread(solver, built.model, listener,
-                                  lambda: ticker.go_on(listener.count, min(best, built.scales.cost(listener.best))))
-        return built.read(solver, status, listener.count)
+    hint = warm.solution if warm is not None else None
+    best = evaluate(problem, hint, mu).objective.cost if hint is not None else math.inf
+    built = _Model.build(problem, mu, bound, hint, lambda: ticker.go_on(0, best))
+    if built is None:
+        return _NOT_RUN
+    solver = cp_model.CpSolver()
+    solver.parameters.random_seed = seed % 2**31
+    solver.parameters.num_workers = params["workers"]
+    solver.parameters.relative_gap_limit = OPTIMALITY_TOLERANCE / 10  # room for the rounding
+    solver.parameters.catch_sigint_signal = False  # Ctrl-C is the calling thread's to handle
+    loading = LOAD_S_PER_LITERAL * model_literals(problem.num_drones, problem.num_missions)
+    solver.parameters.max_time_in_seconds = clock.remaining(keep=finishing_time(problem) + loading)
+    listener = _new_listener()
+    status = _solve_in_thread(solver, built.model, listener,
+                              lambda: ticker.go_on(listener.count, min(best, built.scales.cost(listener.best))))
+    return built.read(solver, status, listener.count)
 
 
 def _new_listener():
