@@ -92,7 +92,7 @@ def tiny(count: int, seed: int) -> None:
         exact_times.append(ex.runtime_s)
         r = solve(p, "lns", seed=k, time_limit=1.0)
         lns_times.append(r.runtime_s)
-        # exact's model rounds legs down by 1e-5, so "equal" allows that much.
+        # "Optimal" means within 1e-6 of J (the exact solver's tolerance), so "equal" allows that much.
         if r.cost <= ex.cost * (1 + 1e-6):
             found += 1
     proven = count - unproven

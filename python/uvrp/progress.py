@@ -8,7 +8,7 @@ from contextlib import contextmanager
 
 from tqdm import tqdm
 
-from .solve import Progress
+from .result import Progress
 
 
 @contextmanager
