@@ -12,6 +12,7 @@ demo: $(VENV)/.installed
 
 test: $(VENV)/.installed browser
 	$(BIN)/python -m pytest
+	cargo clippy --workspace --all-targets --quiet -- -D warnings
 	cargo test --workspace --exclude uvrp-python
 
 install: $(VENV)/.installed
