@@ -223,7 +223,7 @@ def test_exact_computes_the_bound_once(monkeypatch):
 
     calls = []
     real = uvrp.bounds._engine_bounds
-    monkeypatch.setattr(uvrp.bounds, "_engine_bounds", lambda p, t: calls.append(t) or real(p, t))
+    monkeypatch.setattr(uvrp.bounds, "_engine_bounds", lambda p, t, *rest: calls.append(t) or real(p, t, *rest))
     solve(generate("paper", drones=3, missions=4, seed=0), "exact", seed=0, time_limit=10.0)
     assert len(calls) == 1 and 0.0 < calls[0] <= 1.0  # at most 10% of the limit
 

@@ -185,10 +185,10 @@ def slow_bound(monkeypatch):
     calls = []
     real = uvrp.bounds._engine_bounds
 
-    def slow(problem, time_limit):
+    def slow(problem, time_limit, *rest):
         calls.append((time_limit, time.perf_counter()))
         time.sleep(0.3)
-        return real(problem, time_limit)
+        return real(problem, time_limit, *rest)
 
     monkeypatch.setattr(uvrp.bounds, "_engine_bounds", slow)
     return calls

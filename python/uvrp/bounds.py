@@ -9,6 +9,7 @@ Every bound here is valid whatever time it was given: a time limit only makes it
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 
 from . import _engine
@@ -43,16 +44,18 @@ class LowerBound:
         return LowerBound(self.distance, self.time, self.mu, proven)
 
 
-def lower_bound(problem: Problem, mu: float = DEFAULT_MU, time_limit: float | None = None) -> LowerBound:
+def lower_bound(problem: Problem, mu: float = DEFAULT_MU, time_limit: float | None = None,
+                proceed: Callable[[], bool] | None = None) -> LowerBound:
     """Bounds on `J_dist`, `J_time` and `J`. With `time_limit` (s) the engine stops its work by
-    then and returns the best bound so far; without, it caps its own work deterministically."""
+    then and returns the best bound so far; without, it caps its own work deterministically.
+    `proceed()` is asked about every 0.1 s; False stops the work early (still a valid bound)."""
     mu = check_mu(mu)
     if time_limit is not None and (isinstance(time_limit, bool) or not isinstance(time_limit, (int, float))
                                    or not 0.0 <= time_limit < float("inf")):
         raise UvrpError(f"time_limit: must be a non-negative number of seconds, got {time_limit!r}")
-    distance, time = _engine_bounds(problem, time_limit)
+    distance, time = _engine_bounds(problem, time_limit, proceed)
     return LowerBound(distance, time, mu)
 
 
-def _engine_bounds(problem: Problem, time_limit: float | None) -> tuple[float, float]:
-    return _engine.lower_bounds(problem.engine, time_limit)
+def _engine_bounds(problem: Problem, time_limit: float | None, proceed: Callable[[], bool] | None = None) -> tuple[float, float]:
+    return _engine.lower_bounds(problem.engine, time_limit, proceed)

@@ -94,8 +94,8 @@ def _solve_with_engine(
     bound_time = clock.remaining(keep=finish)
     if run.stopped_by_callback:
         bound_time = min(bound_time if bound_time is not None else BOUND_AFTER_STOP_S, BOUND_AFTER_STOP_S)
-    bound = lower_bound(problem, mu, time_limit=bound_time)
     objective = evaluate(problem, run.solution, mu).objective
+    bound = lower_bound(problem, mu, time_limit=bound_time, proceed=_still_wanted(progress, run, objective, clock))
     return Result(
         solver=solver,
         solution=run.solution,
@@ -109,6 +109,17 @@ def _solve_with_engine(
         bound=bound,
         optimal=proves_optimal(objective.cost, bound),
     )
+
+
+def _still_wanted(progress: ProgressCallback | None, run: Any, objective: Any, clock: Clock) -> Any:
+    """While the bound is computed the callback keeps being called (with the final plan's J);
+    returning False stops the bound too, so a Ctrl-C is answered at once."""
+    if progress is None:
+        return None
+
+    def proceed() -> bool:
+        return progress(Progress(run.iterations, None, clock.elapsed(), objective.cost)) is not False
+    return proceed
 
 
 def _check_solver(solver: Any) -> None:

@@ -22,28 +22,54 @@
 use crate::problem::{distance, Problem};
 use std::time::Instant;
 
+
 /// Cost-matrix entries read when no other budget is given (about 2 s at most on this machine).
 pub const DEFAULT_WORK: u64 = 400_000_000;
 
 /// Slot counts up to this keep the slot-level cost matrix in memory (at most 128 MB).
 const MAX_TABLE_SIDE: usize = 4096;
 
-/// When to give up improving the bound: whichever comes first.
-#[derive(Debug, Clone, Copy)]
-pub struct Budget {
+/// When to give up improving the bound: whichever comes first of the deadline, the work, and
+/// `proceed()` saying no (asked about every 0.1 s: a user's Ctrl-C).
+pub struct Budget<'a> {
     pub deadline: Option<Instant>,
     pub work: u64,
+    pub proceed: Option<&'a mut dyn FnMut() -> bool>,
+    last_asked: Option<Instant>,
+    stopped: bool,
 }
 
-impl Budget {
+impl<'a> Budget<'a> {
     pub fn new(deadline: Option<Instant>) -> Self {
-        Budget { deadline, work: DEFAULT_WORK }
+        Budget { deadline, work: DEFAULT_WORK, proceed: None, last_asked: None, stopped: false }
+    }
+
+    pub fn with_work(work: u64) -> Self {
+        Budget { work, ..Budget::new(None) }
+    }
+
+    pub fn asking(mut self, proceed: &'a mut dyn FnMut() -> bool) -> Self {
+        self.proceed = Some(proceed);
+        self
     }
 
     /// Pays for `entries` reads; false once the budget is spent.
     fn spend(&mut self, entries: u64) -> bool {
         self.work = self.work.saturating_sub(entries);
-        self.work > 0 && self.deadline.is_none_or(|d| Instant::now() < d)
+        if self.stopped || self.work == 0 {
+            return false;
+        }
+        let now = Instant::now();
+        if self.deadline.is_some_and(|d| now >= d) {
+            return false;
+        }
+        if let Some(proceed) = self.proceed.as_mut() {
+            if self.last_asked.is_none_or(|t| now - t >= super::solvers::REPORT_INTERVAL) {
+                self.last_asked = Some(now);
+                self.stopped = !proceed();
+            }
+        }
+        !self.stopped
     }
 }
 
@@ -258,8 +284,8 @@ fn hungarian(
 mod tests {
     use super::*;
 
-    fn unlimited() -> Budget {
-        Budget { deadline: None, work: u64::MAX }
+    fn unlimited() -> Budget<'static> {
+        Budget::with_work(u64::MAX)
     }
 
     /// All permutations of `0..k`.
@@ -323,12 +349,27 @@ mod tests {
             // Any budget, however small, gives a valid bound that grows with the budget.
             let mut last = 0.0;
             for work in [1, 10, 30, 100, 300, 1000, 100_000] {
-                let (b, _) = empty_legs_bound(&p, &mut Budget { deadline: None, work });
+                let (b, _) = empty_legs_bound(&p, &mut Budget::with_work(work));
                 assert!(b <= best + 1e-9, "work {work}: {b} above the optimum {best}");
                 assert!(b >= last - 1e-9, "work {work}: {b} fell below {last}");
                 last = b;
             }
         }
+    }
+
+    #[test]
+    fn a_stop_request_ends_the_work_with_a_valid_bound() {
+        let p = instance(4, 200, 11);
+        let (full, done) = empty_legs_bound(&p, &mut unlimited());
+        assert!(done);
+        let mut asked = 0;
+        let mut no = || {
+            asked += 1;
+            false
+        };
+        let (stopped, done) = empty_legs_bound(&p, &mut Budget::with_work(u64::MAX).asking(&mut no));
+        assert!(!done && (0.0..=full).contains(&stopped));
+        assert_eq!(asked, 1);
     }
 
     #[test]

@@ -42,11 +42,16 @@ pub fn lower_bounds(p: &Problem) -> Bounds {
 /// The bounds, improved until `deadline` at the latest (or the default work budget): valid
 /// whenever they stop, and the same for the same budget.
 pub fn lower_bounds_within(p: &Problem, deadline: Option<Instant>) -> Bounds {
+    lower_bounds_with(p, &mut Budget::new(deadline))
+}
+
+/// The bounds within any [`Budget`] (a deadline, an amount of work, a stop request).
+pub fn lower_bounds_with(p: &Problem, budget: &mut Budget) -> Bounds {
     let (n, m) = (p.num_drones(), p.num_missions());
     if m == 0 {
         return Bounds { distance: 0.0, time: 0.0 };
     }
-    let (empty, _) = empty_legs_bound(p, &mut Budget::new(deadline));
+    let (empty, _) = empty_legs_bound(p, budget);
     let distance_lb = p.total_loaded() + empty;
     let v = p.speed();
     let service = p.service_time();

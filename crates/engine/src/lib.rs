@@ -7,7 +7,8 @@ pub mod problem;
 pub mod solution;
 pub mod solvers;
 
-pub use bounds::{lower_bounds, lower_bounds_within, Bounds};
+pub use assignment::Budget;
+pub use bounds::{lower_bounds, lower_bounds_with, lower_bounds_within, Bounds};
 pub use evaluate::{evaluate, Cost, Evaluation, Evaluator};
 pub use problem::{Point, Problem, ProblemError};
 pub use solution::{check, Solution, SolutionError};

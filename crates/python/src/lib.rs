@@ -7,7 +7,7 @@ use pyo3::prelude::*;
 use pyo3::types::PyDict;
 use std::time::Duration;
 use uvrp_engine::solvers::{lns::LnsParams, random::RandomParams, saga::SagaParams};
-use uvrp_engine::{evaluate, Evaluator, Limits, Point, Problem, Progress, Solution, SolveOutput};
+use uvrp_engine::{evaluate, Budget, Evaluator, Limits, Point, Problem, Progress, Solution, SolveOutput};
 
 /// An engine-side problem: built once from plain arrays, shared read-only by every call.
 #[pyclass(frozen, name = "Problem", module = "uvrp._engine")]
@@ -159,14 +159,38 @@ fn lns_params(d: &Bound<'_, PyDict>) -> PyResult<LnsParams> {
 
 /// Lower bounds `(J_dist, J_time)` valid for every plan of `problem` (see the engine's `bounds`),
 /// improved for at most `time_limit_s` seconds (default: a fixed, deterministic work budget).
+/// `proceed()`, if given, is called about every 0.1 s; returning False (or a Ctrl-C without a
+/// Python handler, which is then re-raised) stops the work with the bound so far.
 #[pyfunction]
-#[pyo3(signature = (problem, time_limit_s=None))]
-fn lower_bounds(py: Python<'_>, problem: &PyProblem, time_limit_s: Option<f64>) -> PyResult<(f64, f64)> {
+#[pyo3(signature = (problem, time_limit_s=None, proceed=None))]
+fn lower_bounds(py: Python<'_>, problem: &PyProblem, time_limit_s: Option<f64>, proceed: Option<Py<PyAny>>) -> PyResult<(f64, f64)> {
     let deadline = match time_limit_s {
         None => None,
         Some(t) => Some(std::time::Instant::now() + duration("time_limit_s", t)?),
     };
-    let b = py.detach(|| uvrp_engine::lower_bounds_within(&problem.inner, deadline));
+    let mut raised: Option<PyErr> = None;
+    let b = py.detach(|| {
+        let mut ask = || {
+            Python::attach(|py| {
+                if let Err(e) = py.check_signals() {
+                    raised = Some(e);
+                    return false;
+                }
+                let Some(f) = proceed.as_ref() else { return true };
+                match f.call0(py) {
+                    Ok(r) => !matches!(r.bind(py).extract::<bool>(), Ok(false)),
+                    Err(e) => {
+                        raised = Some(e);
+                        false
+                    }
+                }
+            })
+        };
+        uvrp_engine::lower_bounds_with(&problem.inner, &mut Budget::new(deadline).asking(&mut ask))
+    });
+    if let Some(e) = raised {
+        return Err(e);
+    }
     Ok((b.distance, b.time))
 }
 
