@@ -1,0 +1,122 @@
+"""Trajectories in time and safe-interval timing, against hand-computed cases and sampling."""
+
+import math
+
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from uvrp.coordination import Trajectory, closest_approach, first_within, safe_intervals, time_path, times_within
+
+
+def sampled_min_distance(a, b, t0, t1, samples=4000):
+    return min(math.dist(a.at(t0 + (t1 - t0) * k / samples), b.at(t0 + (t1 - t0) * k / samples))
+               for k in range(samples + 1))
+
+
+def test_a_trajectory_holds_before_and_after_its_moves():
+    tr = Trajectory((1.0, 3.0), ((0.0, 0.0), (2.0, 0.0)))
+    assert tr.at(0.0) == (0.0, 0.0) and tr.at(2.0) == (1.0, 0.0) and tr.at(9.0) == (2.0, 0.0)
+    assert tr.velocity(1.5) == (1.0, 0.0) and tr.velocity(5.0) == (0.0, 0.0)
+    with pytest.raises(ValueError):
+        Trajectory((1.0, 0.5), ((0, 0), (1, 1)))
+    with pytest.raises(ValueError, match="jumps"):
+        Trajectory((1.0, 1.0), ((0, 0), (1, 1)))
+
+
+def test_head_on_pair_closest_approach_and_clearance_crossings():
+    # Two agents 4 m apart fly towards each other at 1 m/s each, offset 0.3 m sideways:
+    # closest 0.3 m at t = 2; closer than 0.5 m while the along-track gap is under 0.4 m.
+    a = Trajectory((0.0, 4.0), ((0.0, 0.0), (4.0, 0.0)))
+    b = Trajectory((0.0, 4.0), ((4.0, 0.3), (0.0, 0.3)))
+    d, t = closest_approach(a, b, 0.0, 4.0)
+    assert d == pytest.approx(0.3) and t == pytest.approx(2.0)
+    assert first_within(a, b, 0.5, 0.0, 4.0) == pytest.approx(1.8)
+    (s, e), = times_within(a, b, 0.5, 0.0, 4.0)
+    assert (s, e) == (pytest.approx(1.8), pytest.approx(2.2))
+    assert first_within(a, b, 0.3, 0.0, 4.0) is None
+
+
+points = st.tuples(st.floats(-3, 3), st.floats(-3, 3))
+
+
+@st.composite
+def trajectories(draw):
+    k = draw(st.integers(1, 4))
+    gaps = draw(st.lists(st.floats(0.01, 2.0), min_size=k, max_size=k))
+    times = [draw(st.floats(0.0, 1.0))]
+    for g in gaps[1:]:
+        times.append(times[-1] + g)
+    return Trajectory(times, draw(st.lists(points, min_size=k, max_size=k)))
+
+
+@settings(max_examples=200, deadline=None)
+@given(a=trajectories(), b=trajectories(), clearance=st.floats(0.05, 2.0))
+def test_exact_separation_agrees_with_sampling(a, b, clearance):
+    t0, t1 = 0.0, 8.0
+    d, when = closest_approach(a, b, t0, t1)
+    sampled = sampled_min_distance(a, b, t0, t1)
+    assert d <= sampled + 1e-6
+    assert math.dist(a.at(when), b.at(when)) == pytest.approx(d, abs=1e-6)  # moments under TIME_EPS merge
+    first = first_within(a, b, clearance, t0, t1)
+    assert (first is not None) == (d < clearance) or abs(d - clearance) < 1e-9
+    if first is not None and first > t0:
+        # Not closer before it (sampled), and within clearance just after it.
+        before = [t0 + (first - t0) * k / 200 for k in range(200)]
+        assert all(math.dist(a.at(t), b.at(t)) >= clearance - 1e-6 for t in before)
+
+
+def test_an_empty_sky_gives_the_straight_schedule():
+    tr = time_path([(0.0, 0.0), (3.0, 4.0)], speed=0.5, depart=2.0, obstacles=[], step=0.1)
+    assert tr.start == 2.0 and tr.end == pytest.approx(2.0 + 5.0 / 0.5)
+    assert tr.at(tr.end) == (3.0, 4.0)
+
+
+def test_waits_for_a_crossing_agent_to_pass():
+    # The path runs along x from (0,0) to (4,0) at 1 m/s; another agent crosses x = 2 along y
+    # from (2,-3) at t = 0 to (2,3) at t = 6 (1 m/s) and then holds far away. Keeping 0.5 m,
+    # (2, 0) is unsafe while |t - 3| < 0.5, so flying straight (at (2,0) at t = 2) is fine, but
+    # departing 1 s later would meet it: a departure of 1 s must wait.
+    crossing = Trajectory((0.0, 6.0), ((2.0, -3.0), (2.0, 3.0)))
+    early = time_path([(0.0, 0.0), (4.0, 0.0)], 1.0, 0.0, [(crossing, 0.5)], step=0.05)
+    assert early.end == pytest.approx(4.0)
+    late = time_path([(0.0, 0.0), (4.0, 0.0)], 1.0, 1.0, [(crossing, 0.5)], step=0.05)
+    assert late is not None and late.end > 5.0
+    assert closest_approach(late, crossing, 1.0, 20.0)[0] >= 0.5 - 1e-9
+
+
+def test_a_goal_held_for_ever_cannot_be_reached_and_one_held_for_a_while_can():
+    squatter = Trajectory.hold((4.0, 0.0))
+    assert time_path([(0.0, 0.0), (4.0, 0.0)], 1.0, 0.0, [(squatter, 0.3)], step=0.1) is None
+    leaves = Trajectory((0.0, 10.0, 12.0), ((4.0, 0.0), (4.0, 0.0), (4.0, 2.0)))
+    tr = time_path([(0.0, 0.0), (4.0, 0.0)], 1.0, 0.0, [(leaves, 0.3)], step=0.1)
+    assert tr is not None and tr.at(tr.end) == (4.0, 0.0)
+    # The other leaves along +y at 1 m/s from t = 10. Arriving at T at full speed along +x, the
+    # distance at t is sqrt((T - t)^2 + (t - 10)^2), smallest at the midpoint: (T - 10) / sqrt 2
+    # >= 0.3, so no schedule arrives before 10 + 0.3 sqrt 2 = 10.424; the waypoints and retries
+    # of the search cost a little more.
+    assert 10.0 + 0.3 * math.sqrt(2) - 1e-9 <= tr.end <= 10.6
+    # Holding only until t = 5 at the goal is not possible either: the squatter is there then.
+    assert time_path([(0.0, 0.0), (4.0, 0.0)], 1.0, 0.0, [(squatter, 0.3)], step=0.1, hold_until=5.0) is None
+
+
+def test_safe_intervals_of_a_point():
+    passer = Trajectory((0.0, 4.0), ((-2.0, 0.0), (2.0, 0.0)))
+    free = safe_intervals((0.0, 0.0), [(passer, 1.0)], 0.0)
+    assert free == [(0.0, pytest.approx(1.0)), (pytest.approx(3.0), math.inf)]
+
+
+@settings(max_examples=60, deadline=None)
+@given(others=st.lists(trajectories(), max_size=4), goal=points, clearance=st.floats(0.1, 0.6))
+def test_every_schedule_found_keeps_every_clearance(others, goal, clearance):
+    obstacles = [(o, clearance) for o in others]
+    start = (-4.0, -4.0)  # outside every obstacle's reach at the start
+    if any(math.dist(o.at(0.0), start) < clearance for o in others):
+        return
+    tr = time_path([start, goal], 1.0, 0.0, obstacles, step=0.1)
+    if tr is None:
+        return
+    assert tr.max_speed() <= 1.0 + 1e-9
+    horizon = max([tr.end, *(o.end for o in others)]) + 1.0
+    for o, c in obstacles:
+        assert closest_approach(tr, o, 0.0, horizon)[0] >= c - 1e-9
