@@ -185,3 +185,32 @@ def test_result_types_are_shared_not_duplicated():
 
     assert issubclass(table2.Table2, tables.Table2Data) and issubclass(pareto.Pareto, tables.ParetoData)
     assert table2.PAPER is tables.TABLE2_PAPER and pareto.front is tables.front
+
+
+def test_sim_vs_predicted_over_several_instances_keeps_the_first_as_before():
+    from uvrp.experiments import sim_vs_predicted
+
+    one = sim_vs_predicted.run(1, [(2, 3)], solver="lns", runner=SerialRunner())
+    two = sim_vs_predicted.run(1, [(2, 3)], instances=2, solver="lns", runner=SerialRunner())
+    assert [r["instance"] for r in two.rows] == [0, 1]
+    first, second = two.rows
+    assert first["seed"] == one.rows[0]["seed"] and first["predicted_time_s"] == one.rows[0]["predicted_time_s"]
+    assert second["predicted_time_s"] != first["predicted_time_s"]  # another instance
+    assert "2 instance(s) per size" in two.markdown()
+
+
+def test_per_size_and_overall_errors_are_the_same_mean_and_cut_short_runs_stand_apart():
+    from uvrp.experiments.sim_vs_predicted import SimVsPredicted
+
+    def row(actual, predicted, deadlock=False):
+        return {"n": 2, "m": 2, "instance": 0, "trial": 0, "seed": 0, "missions": 2, "delivered": 2 - deadlock,
+                "predicted_distance_m": 10.0, "actual_distance_m": 11.0, "predicted_time_s": predicted,
+                "actual_time_s": actual, "collisions": 0, "min_separation_m": 0.3, "replans": 0, "plans": 1,
+                "ompl_plans": 0, "planning_time_s": 0.0, "deadlock": deadlock, "deadlock_reason": "",
+                "wall_time_s": 1.0}
+
+    # Errors +10% and +30% (mean +20%, max +30%); the cut-short run (+900%) is left out.
+    table = SimVsPredicted((row(11.0, 10.0), row(13.0, 10.0), row(100.0, 10.0, True)), ((2, 2),), "lns", 3)
+    text = table.markdown()
+    assert "+20.0% (max +30.0%)" in text.split("\n")[4]
+    assert "over all 2 runs that finished: +20.0% (max +30.0%); 1 run(s) cut short" in text

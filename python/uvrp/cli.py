@@ -246,8 +246,9 @@ def cmd_sim_vs_predicted(a: argparse.Namespace) -> int:
     sizes = svp.SIZES if not a.sizes else tuple(a.sizes)
     if a.solver not in SOLVERS or a.solver == "exact":
         raise UvrpError(f"--solver: unknown or unsuitable solver {a.solver!r}")
-    with bar("trials", a.trials * len(sizes), a.quiet, unit="trial") as b:
-        result = svp.run(a.trials, sizes, solver=a.solver, seed=a.seed, runner=ProcessRunner(a.workers),
+    with bar("trials", a.trials * a.instances * len(sizes), a.quiet, unit="trial") as b:
+        result = svp.run(a.trials, sizes, instances=a.instances, solver=a.solver, seed=a.seed,
+                         runner=ProcessRunner(a.workers),
                          on_done=lambda: b.update(1))
     return _report(result, a)
 
@@ -365,7 +366,10 @@ def build_parser() -> argparse.ArgumentParser:
     pa.set_defaults(func=cmd_pareto)
 
     sv = xs.add_parser("sim-vs-predicted", help="the paper's predicted-against-simulated table")
-    sv.add_argument("--trials", "-t", type=_integer(1, 1_000_000), default=5, help="trials per size (the paper: 50)")
+    sv.add_argument("--trials", "-t", type=_integer(1, 1_000_000), default=5,
+                    help="trials per instance (the paper: 50 of one instance)")
+    sv.add_argument("--instances", "-k", type=_integer(1, 1_000_000), default=1,
+                    help="instances per size (default 1, as the paper)")
     sv.add_argument("--sizes", nargs="+", type=_size, metavar="N,M", help="sizes (default: 3,15 4,20 5,25 5,30)")
     sv.add_argument("--solver", default="saga", help="planner of each trial (the paper: saga)")
     experiment_common(sv, "results/sim-vs-predicted")

@@ -1,6 +1,8 @@
 """The paper's table "Comparing SAGA and simulation with path planning", reproduced: for each size
-one instance; each trial plans it anew (the solver with the trial's seed) and flies the plan in
-the simulator; mean and 95% interval of predicted and actual distance and time.
+`instances` instances (the paper: one); each trial plans one anew (the solver with the trial's
+seed) and flies the plan in the simulator; mean and 95% interval of predicted and actual
+distance and time. Errors (actual / predicted - 1) are averaged over the runs that finished, per
+size and overall alike; runs the simulator cut short (a jam) are counted apart.
 
 Instances use the paper preset with depots at least `DEPOT_SEPARATION_M` apart (so the swarm
 can take off safely).
@@ -49,6 +51,7 @@ class Trial:
     seed: int
     solver: str
     sim: tuple[tuple[str, Any], ...] = ()
+    instance: int = 0
     """`SimConfig` fields to change from their defaults (to compare variants of the simulator)."""
 
 
@@ -58,16 +61,22 @@ def run_trial(t: Trial) -> dict[str, Any]:
     problem = generate("paper", t.drones, t.missions, t.instance_seed, min_depot_separation=DEPOT_SEPARATION_M)
     plan = solve(problem, t.solver, seed=t.seed, params={"threads": 1} if t.solver == "lns" else None)
     report = simulate(problem, plan.solution, SimConfig(**dict(t.sim)), seed=t.seed).report
-    row = {"n": t.drones, "m": t.missions, "trial": t.trial, "seed": t.seed, **asdict(report)}
+    row = {"n": t.drones, "m": t.missions, "instance": t.instance, "trial": t.trial, "seed": t.seed, **asdict(report)}
     # One airborne drone has no separation to anyone (inf), which strict JSON cannot hold.
     if math.isinf(row["min_separation_m"]):
         row["min_separation_m"] = None
     return row
 
 
-def _error(actual: float, predicted: float) -> str:
-    """actual / predicted - 1 as a percentage ('' when nothing was predicted, e.g. all in place)."""
-    return f"{100 * (actual / predicted - 1):+.1f}%" if predicted > 0 else ""
+def _errors(rows: Sequence[dict[str, Any]], actual: str, predicted: str) -> list[float]:
+    """actual / predicted - 1 of every run that finished and predicted something."""
+    return [r[actual] / r[predicted] - 1 for r in rows if not r["deadlock"] and r[predicted] > 0]
+
+
+def _mean_max(errors: Sequence[float]) -> str:
+    if not errors:
+        return "-"
+    return f"{100 * sum(errors) / len(errors):+.1f}% (max {100 * max(errors):+.1f}%)"
 
 
 def _min_separation(rows: Sequence[dict[str, Any]]) -> str:
@@ -81,15 +90,18 @@ class SimVsPredicted:
     sizes: tuple[tuple[int, int], ...]
     solver: str
     trials: int
+    instances: int = 1
 
     def of(self, size: tuple[int, int]) -> list[dict[str, Any]]:
         return [r for r in self.rows if (r["n"], r["m"]) == size]
 
     def markdown(self) -> str:
-        lines = [f"Predicted ({self.solver}) against simulated with path planning: {self.trials} trials per size "
-                 f"(the paper: {PAPER_TRIALS}), mean ± 95% CI. `paper err` is the paper's actual / predicted - 1.", "",
+        lines = [f"Predicted ({self.solver}) against simulated with path planning: {self.instances} instance(s) "
+                 f"per size, {self.trials} trials each (the paper: one instance, {PAPER_TRIALS} trials), mean ± 95% CI. "
+                 "Errors are actual / predicted - 1 averaged over the runs that finished (max: the worst run); "
+                 "`paper err` is the paper's. Cut short: runs the simulator stopped on a jam.", "",
                  "| n, m | predicted dist (m) | actual dist (m) | dist err | paper err | predicted time (s) "
-                 "| actual time (s) | time err | paper err | delivered | collisions | deadlocks | min sep (m) "
+                 "| actual time (s) | time err | paper err | delivered | collisions | cut short | min sep (m) "
                  "| re-plans | x real time |",
                  "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
         for size in self.sizes:
@@ -104,14 +116,16 @@ class SimVsPredicted:
             rt = sum(r["actual_time_s"] for r in rs) / max(1e-9, sum(r["wall_time_s"] for r in rs))
             lines.append(
                 f"| {size[0]}, {size[1]} | {pd[0]:.1f} ± {pd[1]:.1f} | {ad[0]:.1f} ± {ad[1]:.1f} | "
-                f"{_error(ad[0], pd[0])} | {perr_d} | {pt[0]:.1f} ± {pt[1]:.1f} | {at[0]:.1f} ± {at[1]:.1f} | "
-                f"{_error(at[0], pt[0])} | {perr_t} | {delivered}/{total} | "
+                f"{_mean_max(_errors(rs, 'actual_distance_m', 'predicted_distance_m'))} | {perr_d} | "
+                f"{pt[0]:.1f} ± {pt[1]:.1f} | {at[0]:.1f} ± {at[1]:.1f} | "
+                f"{_mean_max(_errors(rs, 'actual_time_s', 'predicted_time_s'))} | {perr_t} | {delivered}/{total} | "
                 f"{sum(r['collisions'] for r in rs)} | {sum(r['deadlock'] for r in rs)} | {_min_separation(rs)} | "
                 f"{sum(r['replans'] for r in rs) / len(rs):.0f} | {rt:.0f} |")
-        errors = [r["actual_time_s"] / r["predicted_time_s"] - 1 for r in self.rows
-                  if not r["deadlock"] and r["predicted_time_s"] > 0]
+        errors = _errors(self.rows, "actual_time_s", "predicted_time_s")
         if errors:
-            lines += ["", f"Mean time error over all completed trials: {100 * sum(errors) / len(errors):+.1f}%."]
+            cut = sum(r["deadlock"] for r in self.rows)
+            lines += ["", f"Time error over all {len(errors)} runs that finished: {_mean_max(errors)}; "
+                          f"{cut} run(s) cut short."]
         return "\n".join(lines) + "\n"
 
     def csv(self) -> str:
@@ -128,15 +142,25 @@ class SimVsPredicted:
         return write_files(directory, {
             "sim-vs-predicted.md": self.markdown(),
             "sim-vs-predicted.csv": self.csv(),
-            "sim-vs-predicted.json": json_text({"solver": self.solver, "trials": self.trials,
+            "sim-vs-predicted.json": json_text({"solver": self.solver, "trials": self.trials, "instances": self.instances,
                                                 "sizes": [list(s) for s in self.sizes], "rows": list(self.rows)}),
         })
+
+
+def instance_seed(seed: int, n: int, m: int, k: int) -> int:
+    """Instance k of a size; k = 0 is the one instance of earlier runs (same seeds as before)."""
+    return derived_seed(seed, n, m) if k == 0 else derived_seed(seed, n, m, k, 3)
+
+
+def trial_seed(seed: int, n: int, m: int, k: int, t: int) -> int:
+    return derived_seed(seed, n, m, t, 2) if k == 0 else derived_seed(seed, n, m, k, t, 2)
 
 
 def run(
     trials: int = 5,
     sizes: Sequence[tuple[int, int]] = SIZES,
     *,
+    instances: int = 1,
     solver: str = "saga",
     seed: int = 0,
     runner: Runner | None = None,
@@ -145,14 +169,15 @@ def run(
 ) -> SimVsPredicted:
     """`sim`: `SimConfig` fields to change for every trial (the defaults otherwise)."""
     trials, sizes = checks.count(trials, "trials"), checks.sizes(sizes)
+    instances = checks.count(instances, "instances")
     solver, seed = checks.solver(solver), checks.seed(seed)
     changes = _sim_changes(sim)
     for n, m in sizes:  # refuse what the generator refuses (depots too many to spread) before the workers start
         generate("paper", n, m, derived_seed(seed, n, m), min_depot_separation=DEPOT_SEPARATION_M)
-    tasks = [Trial(n, m, t, derived_seed(seed, n, m), derived_seed(seed, n, m, t, 2), solver, changes)
-             for n, m in sizes for t in range(trials)]
+    tasks = [Trial(n, m, t, instance_seed(seed, n, m, k), trial_seed(seed, n, m, k, t), solver, changes, k)
+             for n, m in sizes for k in range(instances) for t in range(trials)]
     rows = (runner or default_runner()).map(run_trial, tasks, on_done)
-    return SimVsPredicted(tuple(rows), sizes, solver, trials)
+    return SimVsPredicted(tuple(rows), sizes, solver, trials, instances)
 
 
 def _sim_changes(sim: dict[str, Any] | None) -> tuple[tuple[str, Any], ...]:
