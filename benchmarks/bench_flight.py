@@ -1,0 +1,115 @@
+"""Flight benchmark (issue 11): the simulator over families of instances, never one per size.
+
+Each family is a kind of instance (the paper table's four sizes, denser swarms in the same
+4 x 4 m, payloads that need the whole fleet, close depots, a larger area, plans from another
+solver) and draws `--instances` instances from seeds 1000, 1001, ... that no rule of the
+simulator was tuned on. Each instance is planned once (the family's solver, seed = instance
+seed) and flown once. Per family: payloads delivered, collisions, smallest separation, runs cut
+short (fatal jams), time error mean and worst, distance error, x real time.
+
+    .venv/bin/python benchmarks/bench_flight.py [--instances 25] [--families table-5x25 fleet-5x25 ...]
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import sys
+from dataclasses import dataclass
+
+#: Seeds of the held-out instances start here.
+FIRST_SEED = 1000
+
+
+@dataclass(frozen=True)
+class Family:
+    drones: int
+    missions: int
+    solver: str = "lns"
+    depot_separation_m: float = 0.6
+    scale: float = 1.0
+    """Coordinates times this (a larger area than the paper's 4 x 4 m)."""
+    whole_fleet: bool = False
+    """Every payload needs every drone."""
+
+
+FAMILIES = {
+    "table-3x15": Family(3, 15),
+    "table-4x20": Family(4, 20),
+    "table-5x25": Family(5, 25),
+    "table-5x30": Family(5, 30),
+    "saga-5x25": Family(5, 25, solver="saga"),
+    "dense-8x30": Family(8, 30),
+    "dense-10x40": Family(10, 40),
+    "dense-15x60": Family(15, 60),
+    "fleet-5x25": Family(5, 25, whole_fleet=True),
+    "close-depots-5x25": Family(5, 25, depot_separation_m=0.3),
+    "large-10x40": Family(10, 40, scale=2.0),
+}
+
+
+def instance(f: Family, seed: int):
+    import uvrp
+
+    p = uvrp.generate("paper", f.drones, f.missions, seed, min_depot_separation=f.depot_separation_m)
+    if f.scale != 1.0:
+        s = f.scale
+        p = p.replace(drones=tuple(d.__class__((d.depot[0] * s, d.depot[1] * s)) for d in p.drones),
+                      missions=tuple(m.__class__((m.pickup[0] * s, m.pickup[1] * s),
+                                                 (m.delivery[0] * s, m.delivery[1] * s), m.weight)
+                                     for m in p.missions))
+    if f.whole_fleet:
+        p = p.replace(missions=tuple(m.__class__(m.pickup, m.delivery, float(f.drones)) for m in p.missions))
+    return p
+
+
+def fly(job: tuple[str, int]) -> dict:
+    import uvrp
+    from uvrp.sim import simulate
+
+    name, seed = job
+    f = FAMILIES[name]
+    problem = instance(f, seed)
+    plan = uvrp.solve(problem, f.solver, seed=seed, params={"threads": 1} if f.solver == "lns" else None)
+    r = simulate(problem, plan.solution, seed=seed).report
+    return {"family": name, "seed": seed, "missions": r.missions, "delivered": r.delivered,
+            "collisions": r.collisions, "min_sep": r.min_separation_m, "cut_short": r.deadlock,
+            "time_err": r.time_error, "dist_err": r.distance_error, "sim_s": r.actual_time_s,
+            "wall_s": r.wall_time_s}
+
+
+def summary(name: str, rows: list[dict]) -> str:
+    done = [r for r in rows if not r["cut_short"]]
+    seps = [r["min_sep"] for r in rows if math.isfinite(r["min_sep"])]
+    te = [r["time_err"] for r in done]
+    de = [r["dist_err"] for r in done]
+    rt = sum(r["sim_s"] for r in rows) / max(1e-9, sum(r["wall_s"] for r in rows))
+    pct = lambda xs, f: f"{100 * f(xs):+.1f}%" if xs else "-"  # noqa: E731
+    return (f"| {name} | {len(rows)} | {sum(r['delivered'] for r in rows)}/{sum(r['missions'] for r in rows)} "
+            f"| {sum(r['collisions'] for r in rows)} | {min(seps):.3f} | {sum(r['cut_short'] for r in rows)} "
+            f"| {pct(te, lambda x: sum(x) / len(x))} | {pct(te, max)} | {pct(de, lambda x: sum(x) / len(x))} "
+            f"| {rt:.0f} |" if seps else f"| {name} | {len(rows)} | - |")
+
+
+def main() -> None:
+    from uvrp.experiments.runners import ProcessRunner
+
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--instances", type=int, default=25)
+    ap.add_argument("--families", nargs="+", default=list(FAMILIES), choices=list(FAMILIES))
+    ap.add_argument("--workers", type=int, default=2)
+    a = ap.parse_args()
+    jobs = [(name, FIRST_SEED + k) for name in a.families for k in range(a.instances)]
+    rows = ProcessRunner(a.workers).map(fly, jobs, None)
+    print(f"{a.instances} instances per family (seeds {FIRST_SEED}...), one plan and one flight each; time and "
+          "distance errors over the runs that finished; jams that cleared are not measured by this simulator.")
+    print("| family | runs | delivered | collisions | min sep (m) | cut short | time err mean | time err max "
+          "| dist err mean | x real time |")
+    print("|---|---|---|---|---|---|---|---|---|---|")
+    for name in a.families:
+        print(summary(name, [r for r in rows if r["family"] == name]))
+    print(f"\ncommand: {' '.join([sys.executable, *sys.argv])}")
+
+
+if __name__ == "__main__":
+    main()
