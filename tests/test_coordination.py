@@ -120,3 +120,37 @@ def test_every_schedule_found_keeps_every_clearance(others, goal, clearance):
     horizon = max([tr.end, *(o.end for o in others)]) + 1.0
     for o, c in obstacles:
         assert closest_approach(tr, o, 0.0, horizon)[0] >= c - 1e-9
+
+
+# ---- formations
+
+
+from uvrp.coordination.formation import assign_places, formation_places, formation_radius  # noqa: E402
+
+
+@pytest.mark.parametrize("c", range(2, 16))
+def test_formation_places_keep_the_spacing_for_every_group_size(c):
+    r = formation_radius(c, spacing=0.21, minimum=0.15)
+    places = formation_places((1.0, 2.0), c, r, turn=0.3)
+    gaps = [math.dist(p, q) for j, p in enumerate(places) for q in places[j + 1:]]
+    assert min(gaps) >= 0.21 - 1e-12
+    assert all(math.dist(p, (1.0, 2.0)) == pytest.approx(r) for p in places)
+    # Five on the old fixed 0.15 m circle were too close for 0.2 m spacing; now they spread out.
+    if c == 5:
+        assert r > 0.15
+
+
+@settings(max_examples=100, deadline=None)
+@given(positions=st.lists(points, min_size=2, max_size=7), turn=st.floats(0, 6.3))
+def test_the_hungarian_method_assigns_places_as_cheaply_as_trying_every_order(positions, turn):
+    import itertools
+
+    import uvrp.coordination.formation as f
+
+    c = len(positions)
+    places = formation_places((0.0, 0.0), c, 0.5, turn)
+    brute = min(sum(math.dist(positions[j], places[o[j]]) for j in range(c)) for o in itertools.permutations(range(c)))
+    order = f._hungarian([[math.dist(p, q) for q in places] for p in positions])
+    assert sorted(order) == list(range(c))
+    assert sum(math.dist(positions[j], places[order[j]]) for j in range(c)) == pytest.approx(brute)
+    assert assign_places(positions, places)[0] == pytest.approx(brute)

@@ -46,6 +46,7 @@ from dataclasses import dataclass, field, replace
 from ..errors import UvrpError
 from ..evaluation import evaluate
 from ..model import Problem, Solution
+from ..coordination.formation import assign_places, formation_places, formation_radius
 from ..planning import GroupPlanner, GroupState, MessageBus, shadow
 from ..planning.planner import path_length
 from ..schedule import Flight
@@ -301,23 +302,23 @@ class SimBackend:
         x, y = self.p.missions[i].pickup
         if c == 1:
             return (x, y)
+        r = self._formation_radius(c)
         if i not in self.slots:
-            r = self.cfg.formation_m
-            where = {m: self._xy(m) for m in group}
+            where = [self._xy(m) for m in group]
             best = None
             for turn in range(72):
                 base = 2 * math.pi * turn / 72
-                places = [(x + r * math.cos(base + 2 * math.pi * j / c), y + r * math.sin(base + 2 * math.pi * j / c))
-                          for j in range(c)]
-                for order in itertools.permutations(range(c)):
-                    cost = sum(math.dist(where[m], places[j]) for m, j in zip(group, order))
-                    if best is None or cost < best[0] - 1e-12:
-                        best = (cost, base, order)
+                cost, order = assign_places(where, formation_places((x, y), c, r, base))
+                if best is None or cost < best[0] - 1e-12:
+                    best = (cost, base, order)
             _, self.slot_angle[i], order = best
             self.slots[i] = dict(zip(group, order))
-        angle = self.slot_angle[i] + 2 * math.pi * self.slots[i][k] / c
-        r = self.cfg.formation_m
-        return (x + r * math.cos(angle), y + r * math.sin(angle))
+        return formation_places((x, y), c, r, self.slot_angle[i])[self.slots[i][k]]
+
+    def _formation_radius(self, c: int) -> float:
+        """Places far enough apart for members that keep their approach separation from each
+        other (see `_separation`), with a centimetre to spare."""
+        return formation_radius(c, self.cfg.safety_m + 1.5 * self._buffer() + 0.01, self.cfg.formation_m)
 
     def _in_place(self, k: int) -> bool:
         a = self.agents.get(f"d{k}")

@@ -1,0 +1,85 @@
+"""Formations for any group size: where the members of a group wait around the payload.
+
+`c` places on a circle around the pickup, `2 pi / c` apart. Members approach their places as
+separate agents that keep `spacing` from each other, so neighbouring places must be at least
+that far apart: the chord `2 r sin(pi / c)` sets the smallest radius. (Five places on the old
+fixed 0.15 m circle were 0.176 m apart, closer than the 0.2 m members kept on approach, so five
+drones never took formation.) Members are given places by a minimum-cost assignment from where
+they are, so their ways in rarely cross.
+"""
+
+from __future__ import annotations
+
+import itertools
+import math
+from collections.abc import Sequence
+
+Point = tuple[float, float]
+
+#: Group sizes up to this are assigned by trying every order; larger ones by the Hungarian method.
+BRUTE_FORCE_UP_TO = 5
+
+
+def formation_radius(c: int, spacing: float, minimum: float = 0.0) -> float:
+    """The smallest radius at which `c` places on a circle are `spacing` apart (and at least
+    `minimum`); 0 for a lone drone, which waits on the pickup itself."""
+    if c <= 1:
+        return 0.0
+    return max(minimum, spacing / (2.0 * math.sin(math.pi / c)))
+
+
+def formation_places(centre: Point, c: int, radius: float, turn: float = 0.0) -> list[Point]:
+    if c <= 1:
+        return [centre]
+    x, y = centre
+    return [(x + radius * math.cos(turn + 2 * math.pi * j / c), y + radius * math.sin(turn + 2 * math.pi * j / c))
+            for j in range(c)]
+
+
+def assign_places(positions: Sequence[Point], places: Sequence[Point]) -> tuple[float, tuple[int, ...]]:
+    """The assignment of members (at `positions`) to `places` with the least total distance:
+    `(cost, order)` where member `j` gets `places[order[j]]`; ties to the first order found."""
+    c = len(positions)
+    cost = [[math.dist(p, q) for q in places] for p in positions]
+    if c <= BRUTE_FORCE_UP_TO:
+        best = min(itertools.permutations(range(c)), key=lambda order: sum(cost[j][order[j]] for j in range(c)))
+        return sum(cost[j][best[j]] for j in range(c)), tuple(best)
+    order = _hungarian(cost)
+    return sum(cost[j][order[j]] for j in range(c)), order
+
+
+def _hungarian(cost: list[list[float]]) -> tuple[int, ...]:
+    """Minimum-cost perfect matching of a square matrix (shortest augmenting paths, O(c^3))."""
+    n = len(cost)
+    u, v = [0.0] * (n + 1), [0.0] * (n + 1)
+    match, way = [0] * (n + 1), [0] * (n + 1)  # match[col] = row (1-based), 0: free
+    for row in range(1, n + 1):
+        match[0], col0 = row, 0
+        minv, used = [math.inf] * (n + 1), [False] * (n + 1)
+        while True:
+            used[col0] = True
+            r, delta, nxt = match[col0], math.inf, 0
+            for col in range(1, n + 1):
+                if not used[col]:
+                    reduced = cost[r - 1][col - 1] - u[r] - v[col]
+                    if reduced < minv[col]:
+                        minv[col], way[col] = reduced, col0
+                    if minv[col] < delta:
+                        delta, nxt = minv[col], col
+            for col in range(n + 1):
+                if used[col]:
+                    u[match[col]] += delta
+                    v[col] -= delta
+                else:
+                    minv[col] -= delta
+            col0 = nxt
+            if match[col0] == 0:
+                break
+        while col0:
+            prev = way[col0]
+            match[col0] = match[prev]
+            col0 = prev
+    order = [0] * n
+    for col in range(1, n + 1):
+        order[match[col] - 1] = col - 1
+    return tuple(order)
