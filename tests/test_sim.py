@@ -34,7 +34,7 @@ def test_log_has_frames_groups_events_and_paths(flown):
     frames = log["frames"]
     assert len(frames) > 10 and all(len(f["positions"]) == p.num_drones for f in frames)
     kinds = [e["kind"] for e in log["events"]]
-    assert kinds.count("pickup") == p.num_missions and kinds.count("drop") >= p.num_missions
+    assert kinds.count("pickup") == p.num_missions and kinds.count("drop") == p.num_missions  # one per drop
     carried = {g for f in frames for g in f["groups"] if g is not None}
     assert carried <= set(range(p.num_missions)) and carried
     assert log["paths"] and all(len(x["points"]) >= 2 for x in log["paths"])

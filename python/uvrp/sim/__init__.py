@@ -134,7 +134,9 @@ def simulate(problem: Problem, solution: Solution, config: SimConfig = SimConfig
         "config": asdict(cfg),
         "seed": seed,
         "frames": backend.frames,
-        "events": sorted(backend.events + [{"t": round(t, 3), "kind": k, **d} for t, k, d in events],
+        # The world logs each drop as it happens (also in a run cut short); the scheduler's own
+        # record of the same drop would log it twice.
+        "events": sorted(backend.events + [{"t": round(t, 3), "kind": k, **d} for t, k, d in events if k != "drop"],
                          key=lambda e: e["t"]),
         "paths": backend.paths,
         "summary": {**asdict(report), "min_separation_m": None if math.isinf(report.min_separation_m)
