@@ -75,7 +75,8 @@ def fly(job: tuple[str, int]) -> dict:
     return {"family": name, "seed": seed, "missions": r.missions, "delivered": r.delivered,
             "collisions": r.collisions, "min_sep": r.min_separation_m, "cut_short": r.deadlock,
             "time_err": r.time_error, "dist_err": r.distance_error, "sim_s": r.actual_time_s,
-            "wall_s": r.wall_time_s}
+            "wall_s": r.wall_time_s, "jams_cleared": r.jams_cleared, "jam_lost_s": r.jam_time_lost_s,
+            "jams_fatal": r.jams_fatal, "livelocks": r.livelocks}
 
 
 def summary(name: str, rows: list[dict]) -> str:
@@ -87,6 +88,8 @@ def summary(name: str, rows: list[dict]) -> str:
     pct = lambda xs, f: f"{100 * f(xs):+.1f}%" if xs else "-"  # noqa: E731
     return (f"| {name} | {len(rows)} | {sum(r['delivered'] for r in rows)}/{sum(r['missions'] for r in rows)} "
             f"| {sum(r['collisions'] for r in rows)} | {min(seps):.3f} | {sum(r['cut_short'] for r in rows)} "
+            f"| {sum(r['jams_fatal'] for r in rows)} | {sum(r['jams_cleared'] for r in rows)} "
+            f"({sum(r['jam_lost_s'] for r in rows):.0f} s) | {sum(r['livelocks'] for r in rows)} "
             f"| {pct(te, lambda x: sum(x) / len(x))} | {pct(te, max)} | {pct(de, lambda x: sum(x) / len(x))} "
             f"| {rt:.0f} |" if seps else f"| {name} | {len(rows)} | - |")
 
@@ -102,10 +105,11 @@ def main() -> None:
     jobs = [(name, FIRST_SEED + k) for name in a.families for k in range(a.instances)]
     rows = ProcessRunner(a.workers).map(fly, jobs, None)
     print(f"{a.instances} instances per family (seeds {FIRST_SEED}...), one plan and one flight each; time and "
-          "distance errors over the runs that finished; jams that cleared are not measured by this simulator.")
-    print("| family | runs | delivered | collisions | min sep (m) | cut short | time err mean | time err max "
-          "| dist err mean | x real time |")
-    print("|---|---|---|---|---|---|---|---|---|---|")
+          "distance errors over the runs that finished. Jams per agent (`uvrp.sim.jams`): fatal (open at the end), "
+          "cleared (count and time lost), livelocks (jams flown through).")
+    print("| family | runs | delivered | collisions | min sep (m) | cut short | fatal jams | cleared jams (lost) "
+          "| livelocks | time err mean | time err max | dist err mean | x real time |")
+    print("|---|---|---|---|---|---|---|---|---|---|---|---|---|")
     for name in a.families:
         print(summary(name, [r for r in rows if r["family"] == name]))
     print(f"\ncommand: {' '.join([sys.executable, *sys.argv])}")

@@ -15,6 +15,7 @@ from ..model import Problem, Solution
 from ..schedule import execute
 from ..errors import UvrpError
 from .backend import MAX_SIM_TIME_S, Deadlock, SimBackend, SimConfig
+from .jams import summary as jam_summary
 
 __all__ = ["SimConfig", "SimReport", "SimResult", "simulate"]
 
@@ -40,6 +41,13 @@ class SimReport:
     deadlock: bool
     deadlock_reason: str
     wall_time_s: float
+    jams_cleared: int = 0
+    """Agents that made no progress towards their flight's goal for 5 s and then did (`jams`)."""
+    jam_time_lost_s: float = 0.0
+    jams_fatal: int = 0
+    """Agents still jammed when the run ended."""
+    livelocks: int = 0
+    """Jams during which the agent still flew more than a metre (climbs, loops, detours)."""
 
     @property
     def time_error(self) -> float:
@@ -56,6 +64,8 @@ class SimReport:
 
     def summary(self) -> str:
         ok = "no deadlock" if not self.deadlock else f"DEADLOCK: {self.deadlock_reason}"
+        ok += (f"; jams: {self.jams_cleared} cleared ({self.jam_time_lost_s:.1f} s lost), {self.jams_fatal} fatal, "
+               f"{self.livelocks} livelocks")
         return "\n".join([
             f"payloads delivered: {self.delivered}/{self.missions}; collisions: {self.collisions}; "
             f"minimum separation {self.min_separation_m:.3f} m; {ok}",
@@ -109,6 +119,7 @@ def simulate(problem: Problem, solution: Solution, config: SimConfig = SimConfig
     finally:
         backend.close()
     backend.final_frame()
+    jams = backend.jam_monitor.finish(backend.clock)
     wall = time.perf_counter() - clock
     report = SimReport(
         missions=problem.num_missions,
@@ -126,6 +137,7 @@ def simulate(problem: Problem, solution: Solution, config: SimConfig = SimConfig
         deadlock=bool(reason),
         deadlock_reason=reason,
         wall_time_s=wall,
+        **jam_summary(jams),
     )
     log = {
         "format": LOG_FORMAT,
@@ -139,6 +151,7 @@ def simulate(problem: Problem, solution: Solution, config: SimConfig = SimConfig
         "events": sorted(backend.events + [{"t": round(t, 3), "kind": k, **d} for t, k, d in events if k != "drop"],
                          key=lambda e: e["t"]),
         "paths": backend.paths,
+        "jams": [asdict(j) for j in jams],
         "summary": {**asdict(report), "min_separation_m": None if math.isinf(report.min_separation_m)
                     else report.min_separation_m},
     }

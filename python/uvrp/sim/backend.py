@@ -47,6 +47,7 @@ from ..errors import UvrpError
 from ..evaluation import evaluate
 from ..model import Problem, Solution
 from ..coordination.formation import assign_places, formation_places, formation_radius
+from .jams import JamMonitor
 from ..planning import GroupPlanner, GroupState, MessageBus, shadow
 from ..planning.planner import path_length
 from ..schedule import Flight
@@ -217,6 +218,7 @@ class SimBackend:
         self._next_log = 0.0
         self._next_check = 0.0
         self._last_progress = 0.0
+        self.jam_monitor = JamMonitor()
         self._step = 0
         self.on_second: Callable[[float], None] | None = None
 
@@ -437,6 +439,7 @@ class SimBackend:
         self._step += 1
         self.clock = self._step * cfg.dt
         moved = self._measure()
+        self.jam_monitor.update(self.clock, {key: (a.centre, self._flight_goal(a)) for key, a in self.agents.items()})
         finished = self._arrivals() + self._due_holds()
         if self.on_second is not None and int(self.clock) != int(self.clock - cfg.dt):
             self.on_second(self.clock)
@@ -450,6 +453,14 @@ class SimBackend:
         if cfg.max_time_s is not None and self.clock > cfg.max_time_s:
             raise Deadlock(f"the run passed its time cap of {cfg.max_time_s:g} s")
         return finished
+
+    def _flight_goal(self, a: Agent) -> Point | None:
+        """Where the agent's flight ends (its place at the pickup, the delivery, home), whatever
+        way it is taking there; None when it has no flight (waiting, holding, landed)."""
+        f = a.flight
+        if f is None:
+            return None
+        return self._slot(f) if f.kind == "empty" else f.target
 
     def _check_progress(self) -> None:
         """Re-plan agents that strayed, that are blocked, or that the safety layer has held."""
