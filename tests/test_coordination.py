@@ -154,3 +154,37 @@ def test_the_hungarian_method_assigns_places_as_cheaply_as_trying_every_order(po
     assert sorted(order) == list(range(c))
     assert sum(math.dist(positions[j], places[order[j]]) for j in range(c)) == pytest.approx(brute)
     assert assign_places(positions, places)[0] == pytest.approx(brute)
+
+
+# ---- legs and their priority
+
+
+from uvrp.coordination.legs import APPROACH, CARRY, RETURN, legs, legs_of  # noqa: E402
+
+
+@settings(max_examples=60, deadline=None)
+@given(n=st.integers(1, 5), m=st.integers(0, 12), seed=st.integers(0, 10_000))
+def test_each_drone_flies_its_legs_in_priority_order_and_keys_follow_what_legs_wait_for(n, m, seed):
+    import random
+
+    from uvrp import Solution, generate
+
+    p = generate("paper", drones=n, missions=m, seed=seed)
+    rng = random.Random(seed)
+    order = list(range(m))
+    rng.shuffle(order)
+    groups = [tuple(rng.sample(range(n), c)) for c in p.required]
+    s = Solution(order, groups)
+    every = legs(p, s)
+    assert [leg.key for leg in every] == sorted(leg.key for leg in every)
+    for k in range(n):
+        mine = legs_of(k, every)
+        flown = [i for i in order if k in groups[i]]
+        # Approach and carry of each of its missions in the plan's order, then home.
+        expected = [(kind, i) for i in flown for kind in (APPROACH, CARRY)] + ([(RETURN, None)] if flown else [])
+        assert [(leg.kind, leg.mission) for leg in mine] == expected
+        assert all(a.key < b.key for a, b in zip(mine, mine[1:]))
+    for leg in every:
+        if leg.kind == CARRY:
+            approaches = [a for a in every if a.kind == APPROACH and a.mission == leg.mission]
+            assert len(approaches) == p.required[leg.mission] and all(a.key < leg.key for a in approaches)

@@ -1,6 +1,8 @@
-"""Flight coordination in space-time (issue 11), being built: trajectories in time with exact
-separation checks (`trajectory`) and the scheduling of a spatial path around others'
-trajectories by safe intervals (`safe_intervals`). The simulator does not use them yet."""
+"""Flight coordination in space-time (issue 11), being built. Here so far: trajectories in time
+with exact separation checks (`trajectory`), the scheduling of a spatial path around others'
+trajectories by safe intervals (`safe_intervals`), the plan's legs in priority order (`legs`),
+and formations for any group size (`formation`, which the simulator uses). The simulator's
+agents do not plan with the others yet."""
 
 from .safe_intervals import safe_intervals, time_path, waypoints
 from .trajectory import Trajectory, closest_approach, first_within, times_within
