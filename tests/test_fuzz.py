@@ -343,7 +343,7 @@ def _interrupt(argv: list[str], tmp_path: Path, signals: int) -> tuple[subproces
     p = tmp_path / "p.json"
     assert run(["generate", "-n", "8", "-m", "400", "--seed", "2", "-q", "-o", str(p)])[0] == 0
     out = tmp_path / "out.json"
-    proc = subprocess.Popen([sys.executable, "-m", "uvrp.cli", "solve", str(p), *argv, "-o", str(out)],
+    proc = subprocess.Popen([sys.executable, "-m", "uvrp._entry", "solve", str(p), *argv, "-o", str(out)],
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     time.sleep(3)  # imports and the start of the search (the time limit is far away)
     for _ in range(signals):
@@ -372,3 +372,49 @@ def test_second_ctrl_c_aborts_without_writing(tmp_path):
     # Either the second signal came before the plan was written (nothing written) or after.
     if out.exists():
         json.loads(out.read_text())
+
+
+# ---- found by a hostile review (each a class, checked once)
+
+
+def test_an_endless_file_is_refused_after_a_size_cap():
+    code, _, err = run(["solve", "/dev/zero", "-q"])
+    assert code == 2 and "larger than" in err
+
+
+def test_a_saga_population_too_large_for_memory_is_refused_by_name(tmp_path):
+    p = tmp_path / "p.json"
+    assert run(["generate", "-n", "20", "-m", "2000", "-q", "-o", str(p)])[0] == 0
+    code, _, err = run(["solve", str(p), "--solver", "saga", "--param", "population=10000",
+                        "--param", "children_per_pair=100", "-q"])
+    assert code == 2 and "population" in err and "MB" in err
+
+
+def test_experiments_check_their_output_folder_before_any_work(tmp_path):
+    taken = tmp_path / "a-file"
+    taken.write_text("mine")
+    code, _, err = run(["experiment", "table2", "--instances", "1", "--sizes", "2,3", "-q", "-o", str(taken)])
+    assert code == 2 and "not a folder" in err and taken.read_text() == "mine"
+
+
+def test_api_values_a_file_cannot_hold_are_refused():
+    import uvrp
+
+    with pytest.raises(uvrp.ProblemError, match="extra"):
+        uvrp.Problem(drones=(uvrp.Drone((0.0, 0.0)),), missions=(), extra={"x": float("nan")})
+    p = uvrp.generate("paper", drones=2, missions=2, seed=1)
+    s = uvrp.solve(p, "random", seed=1).solution
+    with pytest.raises(uvrp.SolutionError, match="format"):
+        uvrp.io.solution_to_dict(s, None, format="evil")
+    with pytest.raises(uvrp.SolutionError, match="objective"):
+        uvrp.io.solution_to_dict(s, float("nan"))
+
+
+@pytest.mark.skipif(os.geteuid() == 0, reason="root may write any file")
+def test_a_read_only_output_is_not_replaced(tmp_path):
+    (tmp_path / "p.json").write_text(json.dumps(GOOD_PROBLEM))
+    out = tmp_path / "ro.json"
+    out.write_text("mine")
+    os.chmod(out, 0o444)
+    code, _, err = run(["solve", str(tmp_path / "p.json"), "-q", "--max-iterations", "5", "-o", str(out)])
+    assert code == 2 and "read-only" in err and out.read_text() == "mine"

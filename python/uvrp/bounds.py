@@ -44,6 +44,10 @@ class LowerBound:
         return LowerBound(self.distance, self.time, self.mu, proven)
 
 
+#: The longest time limit anywhere in uvrp (about four months).
+MAX_TIME_LIMIT_S = 1e7
+
+
 def lower_bound(problem: Problem, mu: float = DEFAULT_MU, time_limit: float | None = None,
                 proceed: Callable[[], bool] | None = None) -> LowerBound:
     """Bounds on `J_dist`, `J_time` and `J`. With `time_limit` (s) the engine stops its work by
@@ -51,8 +55,8 @@ def lower_bound(problem: Problem, mu: float = DEFAULT_MU, time_limit: float | No
     `proceed()` is asked about every 0.1 s; False stops the work early (still a valid bound)."""
     mu = check_mu(mu)
     if time_limit is not None and (isinstance(time_limit, bool) or not isinstance(time_limit, (int, float))
-                                   or not 0.0 <= time_limit < float("inf")):
-        raise UvrpError(f"time_limit: must be a non-negative number of seconds, got {time_limit!r}")
+                                   or not 0.0 <= time_limit <= MAX_TIME_LIMIT_S):
+        raise UvrpError(f"time_limit: must be a number of seconds in [0, {MAX_TIME_LIMIT_S:g}], got {time_limit!r}")
     distance, time = _engine_bounds(problem, time_limit, proceed)
     return LowerBound(distance, time, mu)
 

@@ -7,6 +7,7 @@ from __future__ import annotations
 import argparse
 import json
 import math
+import os
 import signal
 import sys
 from collections.abc import Iterator
@@ -110,8 +111,8 @@ def _first_interrupt_stops() -> Iterator[list[bool]]:
         if flag[0]:
             raise KeyboardInterrupt
         flag[0] = True
-        print("\nuvrp: interrupted: stopping, keeping the best plan so far (Ctrl-C again to abort)",
-              file=sys.stderr, flush=True)
+        # One write: a second Ctrl-C cannot cut it in half.
+        os.write(2, b"\nuvrp: interrupted: stopping, keeping the best plan so far (Ctrl-C again to abort)\n")
 
     try:
         previous = signal.signal(signal.SIGINT, handler)
@@ -137,12 +138,36 @@ def _json(data: Any) -> str:
     return json.dumps(clean(data), allow_nan=False)
 
 
-def _not_an_input(output: Path | None, *inputs: Path) -> None:
+def _not_an_input(output: Path | None, *inputs: Path, option: str = "-o") -> None:
     if output is None:
         return
     for path in inputs:
         if path.exists() and output.exists() and output.resolve() == path.resolve():
-            raise UvrpError(f"-o {output}: refusing to overwrite the input file")
+            raise UvrpError(f"{option} {output}: refusing to overwrite the input file")
+
+
+def _output_folder(folder: Path) -> None:
+    """Checks before any work that `folder` can take the results (made if missing)."""
+    if folder.exists() and not folder.is_dir():
+        raise UvrpError(f"-o {folder}: exists and is not a folder")
+    try:
+        folder.mkdir(parents=True, exist_ok=True)
+    except OSError as e:
+        raise UvrpError(f"-o {folder}: cannot be made ({e.strerror or e})") from None
+    if not os.access(folder, os.W_OK):
+        raise UvrpError(f"-o {folder}: the folder is not writable")
+
+
+def _process_age() -> float:
+    """Seconds since this process started (imports and loading count against --time-limit);
+    0 where /proc is not there."""
+    try:
+        fields = Path("/proc/self/stat").read_text().rsplit(")", 1)[1].split()
+        start_ticks = int(fields[19])
+        uptime = float(Path("/proc/uptime").read_text().split()[0])
+        return max(0.0, uptime - start_ticks / os.sysconf("SC_CLK_TCK"))
+    except (OSError, ValueError, IndexError):
+        return 0.0
 
 
 def cmd_generate(a: argparse.Namespace) -> int:
@@ -166,7 +191,9 @@ def cmd_solve(a: argparse.Namespace) -> int:
             draw(p)
             return not interrupted[0]
 
-        result = solve(problem, a.solver, mu=a.mu, seed=a.seed, time_limit=a.time_limit,
+        # The limit is the command's: what starting up and loading took is already spent.
+        limit = None if a.time_limit is None else max(0.0, a.time_limit - _process_age())
+        result = solve(problem, a.solver, mu=a.mu, seed=a.seed, time_limit=limit,
                        max_iterations=a.max_iterations, params=dict(a.param), progress=progress)
     marks = {"interrupted": True} if interrupted[0] else {}
     if a.output:
@@ -195,6 +222,7 @@ def cmd_evaluate(a: argparse.Namespace) -> int:
 
 
 def cmd_table2(a: argparse.Namespace) -> int:
+    _output_folder(a.output)
     from .experiments import table2
     from .experiments.runners import ProcessRunner
 
@@ -207,6 +235,7 @@ def cmd_table2(a: argparse.Namespace) -> int:
 
 
 def cmd_pareto(a: argparse.Namespace) -> int:
+    _output_folder(a.output)
     from .experiments import pareto
     from .experiments.runners import ProcessRunner
 
@@ -226,7 +255,7 @@ def cmd_simulate(a: argparse.Namespace) -> int:
     from .sim import SimConfig, simulate
 
     log = a.log if a.log is not None else a.solution.with_suffix(".simlog.json")
-    _not_an_input(log, a.problem, a.solution)
+    _not_an_input(log, a.problem, a.solution, option="--log")
     problem = read_problem(a.problem)
     solution = read_solution(a.solution, problem)
     cfg = SimConfig(latency_s=a.latency_ms / 1000.0, gui=a.gui)
@@ -240,6 +269,7 @@ def cmd_simulate(a: argparse.Namespace) -> int:
 
 
 def cmd_sim_vs_predicted(a: argparse.Namespace) -> int:
+    _output_folder(a.output)
     from .experiments import sim_vs_predicted as svp
     from .experiments.runners import ProcessRunner
 
@@ -293,6 +323,7 @@ def _report(result: Any, a: argparse.Namespace) -> int:
 
 
 def cmd_demo(a: argparse.Namespace) -> int:
+    _output_folder(a.output)
     from . import demo
 
     demo.run(a.output, seed=a.seed, quiet=a.quiet)
@@ -425,8 +456,11 @@ def main(argv: list[str] | None = None) -> int:
         print("uvrp: error: out of memory (the instance or an option is too large for this machine)", file=sys.stderr)
         return 2
     except KeyboardInterrupt:
-        print("uvrp: interrupted", file=sys.stderr)
-        return 130
+        # Leave at once: finalising the interpreter while a solver's thread still runs native
+        # code (CP-SAT) would abort; nothing is half-written (files are written whole).
+        sys.stdout.flush()
+        os.write(2, b"\nuvrp: interrupted\n")
+        os._exit(130)
 
 
 if __name__ == "__main__":

@@ -34,7 +34,7 @@ MAX_COUNT = 2**64 - 1
 def check_count(name: str, value: Any, smallest: int = 0) -> int:
     """An integer in [smallest, 2**64): seeds, iteration limits, integer parameters."""
     if isinstance(value, bool) or not isinstance(value, Integral) or not smallest <= value <= MAX_COUNT:
-        raise UvrpError(f"{name}: must be an integer in [{smallest}, 2**64), got {value!r}")
+        raise UvrpError(f"{name}: must be a whole number (at least {smallest}), got {value!r:.40}")
     return int(value)
 
 

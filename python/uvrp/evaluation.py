@@ -14,7 +14,7 @@ DEFAULT_MU = 0.2
 def check_mu(mu: float) -> float:
     if isinstance(mu, bool) or not isinstance(mu, (int, float)) or not 0.0 <= mu <= 1.0:
         raise UvrpError(f"mu: must be a number in [0, 1], got {mu}")
-    return float(mu)
+    return float(mu) + 0.0  # -0.0 becomes 0.0
 
 
 @dataclass(frozen=True)

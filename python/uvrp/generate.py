@@ -12,7 +12,7 @@ PRESETS = ("paper",)
 
 #: What the generator makes at most (memory, not the model, sets these).
 MAX_DRONES = 100_000
-MAX_MISSIONS = 10_000_000
+MAX_MISSIONS = 200_000  # the engine's limit
 #: Seeds are unsigned 64-bit integers everywhere in uvrp.
 MAX_SEED = 2**64 - 1
 

@@ -24,6 +24,8 @@ _PROBLEM_KEYS = {"format", "capacity", "speed", "pickup_time", "dropoff_time", "
 
 #: Deepest nesting of arrays and objects a file may have (uvrp's own files need 4).
 MAX_DEPTH = 64
+#: Largest file read: about 600,000 missions, more than the 200,000 a problem may have.
+MAX_FILE_BYTES = 64_000_000
 
 
 def load_json(path: str | os.PathLike[str], err: type[UvrpError] = UvrpError) -> Any:
@@ -31,7 +33,11 @@ def load_json(path: str | os.PathLike[str], err: type[UvrpError] = UvrpError) ->
     accept) and sane: nested at most `MAX_DEPTH` deep, every number a finite float."""
     path = Path(path)
     try:
-        text = path.read_text(encoding="utf-8")
+        with open(path, "rb") as f:
+            raw = f.read(MAX_FILE_BYTES + 1)  # a cap, so /dev/zero or a huge file cannot fill memory
+        if len(raw) > MAX_FILE_BYTES:
+            raise UvrpError(f"{path}: larger than {MAX_FILE_BYTES // 1_000_000} MB, more than uvrp reads")
+        text = raw.decode("utf-8")
     except FileNotFoundError:
         raise UvrpError(f"{path}: no such file") from None
     except IsADirectoryError:
@@ -134,6 +140,8 @@ def write_bytes(path: str | os.PathLike[str], data: bytes) -> Path:
         raise UvrpError(f"{path}: cannot be written ({e.strerror or e})") from None
     if mode is not None and stat.S_ISDIR(mode):
         raise UvrpError(f"{path}: is a directory, not a file")
+    if mode is not None and stat.S_ISREG(mode) and not os.access(target, os.W_OK):
+        raise UvrpError(f"{path}: the file is read-only; not replacing it")
     if mode is not None and not stat.S_ISREG(mode):
         with open(target, "wb") as f:
             f.write(data)
@@ -301,7 +309,15 @@ def solution_from_dict(data: Any, problem: Problem | None = None) -> Solution:
     return solution
 
 
+_SOLUTION_KEYS = {"format", "order", "drones", "objective"}
+
+
 def solution_to_dict(solution: Solution, objective: Any = None, **extra: Any) -> dict[str, Any]:
+    clash = sorted(_SOLUTION_KEYS & set(extra))
+    if clash:
+        raise SolutionError(f"{clash[0]}: is a field of the solution file itself, not an extra key")
+    if objective is not None and not callable(getattr(objective, "to_dict", None)):
+        raise SolutionError(f"objective: must be an Objective (from uvrp.evaluate), got {type(objective).__name__}")
     data: dict[str, Any] = {
         "format": SOLUTION_FORMAT,
         "order": list(solution.order),

@@ -7,6 +7,7 @@ existence is feasible, and its engine twin is built once and shared by every cal
 from __future__ import annotations
 
 import dataclasses
+import json
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from types import MappingProxyType
@@ -18,8 +19,14 @@ from .errors import ProblemError, SolutionError
 Point = tuple[float, float]
 
 
-def _frozen(extra: Mapping[str, Any] | None) -> Mapping[str, Any]:
-    return MappingProxyType(dict(extra or {}))
+def _frozen(extra: Mapping[str, Any] | None, where: str = "extra") -> Mapping[str, Any]:
+    """Extra keys, which must be what a JSON file can hold (they are written back)."""
+    extra = dict(extra or {})
+    try:
+        json.dumps(extra, allow_nan=False)
+    except (TypeError, ValueError, RecursionError) as e:
+        raise ProblemError(f"{where}: must hold only JSON values (finite numbers, strings, lists, objects): {e}") from None
+    return MappingProxyType(extra)
 
 
 def _float(value: Any, where: str) -> float:

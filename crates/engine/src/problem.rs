@@ -14,6 +14,10 @@ const MAX_TABLE_ENTRIES: usize = 16_000_000;
 /// Accepted ranges. Inside them every distance, time and objective of any plan is a finite
 /// float with room to spare (a leg is at most `2.9e7` m and `2.9e13` s; ten million of them sum
 /// to under `1e21`), so no computation can overflow to infinity or divide by a denormal.
+/// Most drones and missions: what the solvers handle within a few hundred MB (memory, not the
+/// model, sets these).
+pub const MAX_DRONES: usize = 10_000;
+pub const MAX_MISSIONS: usize = 200_000;
 /// Largest absolute coordinate (m): 10,000 km.
 pub const MAX_COORDINATE: f64 = 1e7;
 /// Slowest and fastest speed (m/s).
@@ -50,7 +54,10 @@ pub fn required_drones(weight: f64, capacity: f64) -> usize {
     if !ratio.is_finite() || ratio >= usize::MAX as f64 {
         return usize::MAX;
     }
-    let needed = (ratio - WEIGHT_TOLERANCE * ratio.max(1.0)).ceil();
+    // Within the tolerance of a whole number: that number (w = 2C after a round trip through
+    // decimal JSON); otherwise the next one up.
+    let nearest = ratio.round();
+    let needed = if (ratio - nearest).abs() <= WEIGHT_TOLERANCE * nearest.max(1.0) { nearest } else { ratio.ceil() };
     // In range by the check above; `as` only drops the (zero) fraction.
     needed.max(1.0) as usize
 }
@@ -127,9 +134,11 @@ impl Problem {
         if n == 0 {
             return err("drones: at least one drone is needed".into());
         }
-        // Plans store drone indices as u32.
-        if n > u32::MAX as usize {
-            return err(format!("drones: at most {} drones, got {n}", u32::MAX));
+        if n > MAX_DRONES {
+            return err(format!("drones: at most {MAX_DRONES} drones, got {n}"));
+        }
+        if m > MAX_MISSIONS {
+            return err(format!("missions: at most {MAX_MISSIONS} missions, got {m}"));
         }
         if deliveries.len() != m || weights.len() != m {
             return err("missions: pickups, deliveries and weights differ in length".into());
@@ -361,6 +370,8 @@ mod tests {
         assert!(c.distance.is_finite() && c.time.is_finite());
         // A ratio of weight to capacity too large to count is infeasible, not one drone.
         assert!(required_drones(1e12, 1e-9) > 1_000_000);
+        assert_eq!(required_drones(1e12, 1.0), 1_000_000_000_000);
+        assert_eq!(required_drones(1e12 + 1.0, 1.0), 1_000_000_000_001);
         assert_eq!(required_drones(f64::INFINITY, 1.0), usize::MAX);
     }
 }

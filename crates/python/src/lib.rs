@@ -251,6 +251,9 @@ fn solve<'py>(
     if let Some((k, _)) = given.iter().next() {
         return Err(PyValueError::new_err(format!("unknown parameter '{k}'")));
     }
+    if let Params::Saga(sp) = &parsed {
+        sp.check_memory(&problem.inner).map_err(PyValueError::new_err)?;
+    }
     let time_limit = time_limit.map(|t| duration("time_limit", t)).transpose()?;
     let limits = Limits { time_limit, max_iterations };
     let p = &problem.inner;

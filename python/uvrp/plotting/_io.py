@@ -10,7 +10,12 @@ from ..io import write_bytes
 
 
 def pyplot():
-    """matplotlib.pyplot on the off-screen Agg backend (no display needed)."""
+    """matplotlib.pyplot on the off-screen Agg backend (no display needed). Its warnings about
+    a cache folder it cannot write (no writable HOME) are kept off the terminal: the command's
+    own error, if any, must stay one line."""
+    import logging
+
+    logging.getLogger("matplotlib").setLevel(logging.ERROR)
     import matplotlib
 
     matplotlib.use("Agg")

@@ -141,6 +141,14 @@ struct Shared {
 }
 
 impl Shared {
+    /// The run must end now (its time is up, or the observer asked): checked inside the one
+    /// long move, ruin and recreate, which can take seconds on a large instance with many
+    /// candidate positions. Without a time limit or a stop request it never fires, so a run
+    /// with an iteration budget stays deterministic.
+    fn ending(&self) -> bool {
+        self.stop.load(Ordering::Relaxed) || self.time_limit.is_some_and(|t| self.start.elapsed() >= t)
+    }
+
     fn offer_best(&self, j: f64) {
         // Non-negative floats order like their bit patterns.
         self.best_bits.fetch_min(j.max(0.0).to_bits(), Ordering::Relaxed);
@@ -221,7 +229,7 @@ impl<'p> Chain<'p> {
                 }
             }
             let temperature = t0 * (t1 / t0).powf(fraction);
-            costly = self.iterate(temperature);
+            costly = self.iterate(temperature, shared);
             it += 1;
             unreported += 1;
             if self.current.j < self.best.2 {
@@ -240,7 +248,7 @@ impl<'p> Chain<'p> {
     }
 
     /// One move; returns whether it was a costly one (ruin and recreate).
-    fn iterate(&mut self, temperature: f64) -> bool {
+    fn iterate(&mut self, temperature: f64, shared: &Shared) -> bool {
         let u: f64 = 1.0 - self.rng.random::<f64>(); // in (0, 1]
         let threshold = self.current.j - temperature * u.ln();
         let mut chosen = if self.rng.random_bool(self.params.ruin_rate) { Move::RuinRecreate } else { self.small_move() };
@@ -255,7 +263,7 @@ impl<'p> Chain<'p> {
             Move::ExchangeDrones => self.exchange_drones(threshold),
             Move::RelocateRegroup => self.relocate(threshold, true),
             Move::RegroupWindow => self.regroup_window(threshold),
-            Move::RuinRecreate => self.ruin_recreate(threshold),
+            Move::RuinRecreate => self.ruin_recreate(threshold, shared),
         }
         matches!(chosen, Move::RuinRecreate)
     }
@@ -399,7 +407,7 @@ impl<'p> Chain<'p> {
         }
     }
 
-    fn ruin_recreate(&mut self, threshold: f64) {
+    fn ruin_recreate(&mut self, threshold: f64, shared: &Shared) {
         let p = self.p;
         let m = self.current.order.len();
         let q = self.rng.random_range(2..=self.params.ruin_size.min(m));
@@ -430,7 +438,10 @@ impl<'p> Chain<'p> {
                 positions.dedup();
             }
             let mut best = (f64::INFINITY, usize::MAX);
-            for &at in &positions {
+            for (tried, &at) in positions.iter().enumerate() {
+                if tried % 32 == 0 && shared.ending() {
+                    return; // the move is abandoned; the current plan stands
+                }
                 trial.order.insert(at, i);
                 if let Some(c) = self.inc.walk(p, &mut trial, at, best.0, Regroup::at(at)) {
                     let j = c.scalar(self.mu);

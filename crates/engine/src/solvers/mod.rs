@@ -100,6 +100,11 @@ impl<'o, 'a> Run<'o, 'a> {
         }
     }
 
+    /// The time limit has passed (checked inside long iterations; `tick` checks it too).
+    pub fn out_of_time(&self) -> bool {
+        self.limits.time_limit.is_some_and(|t| self.start.elapsed() >= t)
+    }
+
     /// Counts one iteration; returns false once the run must stop.
     pub fn tick(&mut self) -> bool {
         if self.stopped {

@@ -33,6 +33,9 @@ use crate::problem::Problem;
 use crate::solution::Solution;
 use rand::Rng;
 
+/// Memory the population and one generation's children may take.
+pub const MAX_POPULATION_BYTES: u128 = 400_000_000;
+
 #[derive(Debug, Clone, PartialEq)]
 pub struct SagaParams {
     pub ga_iterations: usize,
@@ -93,6 +96,24 @@ impl SagaParams {
         within("sa_elite", self.sa_elite, 1, self.population)?;
         for (name, v) in [("ga_iterations", self.ga_iterations), ("sa_iterations", self.sa_iterations), ("alternations", self.alternations)] {
             within(name, v, 0, 1_000_000_000)?;
+        }
+        Ok(())
+    }
+
+    /// Refuses a population whose genomes would not fit in `MAX_POPULATION_BYTES` on this
+    /// problem (population plus one generation's children, `group_slots` drones each).
+    pub fn check_memory(&self, p: &Problem) -> Result<(), String> {
+        let pairs = (self.selection_ratio * self.population as f64).round() as usize / 2 + 1;
+        let genomes = self.population as u128 + (pairs as u128) * (self.children_per_pair as u128);
+        let bytes = genomes * (p.group_slots() as u128) * 4;
+        if bytes > MAX_POPULATION_BYTES {
+            return Err(format!(
+                "population and children_per_pair: {} genomes of {} drones need {} MB, more than the {} MB allowed; use a smaller population",
+                genomes,
+                p.group_slots(),
+                bytes / 1_000_000,
+                MAX_POPULATION_BYTES / 1_000_000
+            ));
         }
         Ok(())
     }
@@ -164,7 +185,12 @@ impl<R: Rng> Saga<'_, R> {
         let offsets = self.problem.offsets().to_vec();
         let m = self.problem.num_missions();
         let mut children: Vec<(f64, Cost, Vec<u32>)> = Vec::with_capacity(selected / 2 * p.children_per_pair);
-        for pair in parents.chunks_exact(2) {
+        for (j, pair) in parents.chunks_exact(2).enumerate() {
+            // A large population makes one generation long: the time limit is kept inside it
+            // (the generation ends with the children bred so far; `tick` then stops the run).
+            if j > 0 && run.out_of_time() {
+                break;
+            }
             for _ in 0..p.children_per_pair {
                 let mut child = pop[pair[0]].clone();
                 for i in 0..m {
