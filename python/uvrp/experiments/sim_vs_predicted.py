@@ -172,12 +172,24 @@ def run(
     instances = checks.count(instances, "instances")
     solver, seed = checks.solver(solver), checks.seed(seed)
     changes = _sim_changes(sim)
-    for n, m in sizes:  # refuse what the generator refuses (depots too many to spread) before the workers start
-        generate("paper", n, m, derived_seed(seed, n, m), min_depot_separation=DEPOT_SEPARATION_M)
+    for n, m in sizes:  # refuse what cannot be flown before the workers start
+        _check_flyable(generate("paper", n, m, derived_seed(seed, n, m), min_depot_separation=DEPOT_SEPARATION_M))
     tasks = [Trial(n, m, t, instance_seed(seed, n, m, k), trial_seed(seed, n, m, k, t), solver, changes, k)
              for n, m in sizes for k in range(instances) for t in range(trials)]
     rows = (runner or default_runner()).map(run_trial, tasks, on_done)
     return SimVsPredicted(tuple(rows), sizes, solver, trials, instances)
+
+
+def _check_flyable(problem) -> None:
+    """Refuses a size the depots cannot be spread for (the generator says so) or whose plans
+    surely take longer than the simulator flies (the lower bound on J_time says so)."""
+    from ..bounds import lower_bound
+    from ..sim.backend import MAX_SIM_TIME_S
+
+    limit = MAX_SIM_TIME_S / 3
+    if lower_bound(problem, time_limit=0.5).time > limit:
+        raise UvrpError(f"sizes: {problem.num_drones} drones, {problem.num_missions} missions: every plan takes "
+                        f"longer than the {limit:.0f} s the simulator flies")
 
 
 def _sim_changes(sim: dict[str, Any] | None) -> tuple[tuple[str, Any], ...]:
