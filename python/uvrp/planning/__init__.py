@@ -1,4 +1,4 @@
-"""Decentralised path planning: one OMPL planner per drone group, each in its own thread; groups
+"""Per-agent path planning: one OMPL planner per drone group, each in its own thread; groups
 share position, velocity and radius over a message bus with latency, and see each other as
 circles with velocity shadows (read in time for straight lines and detours)."""
 

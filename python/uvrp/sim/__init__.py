@@ -1,4 +1,4 @@
-"""Simulation: fly a plan in PyBullet with decentralised path planning, and compare what
+"""Simulation: fly a plan in PyBullet with per-agent path planning, and compare what
 happened with what the plan predicted."""
 
 from __future__ import annotations

@@ -1,4 +1,4 @@
-"""The simulation backend: the scheduler's flights flown in PyBullet with decentralised planning.
+"""The simulation backend: the scheduler's flights flown in PyBullet with per-agent planning (not yet strictly decentralised: see the README).
 
 Agents are what flies as one: a drone alone ('d3') or a group carrying a payload ('m7', members
 in formation around the payload). Each agent has its own planner (own thread) and publishes its
