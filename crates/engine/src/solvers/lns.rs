@@ -453,6 +453,8 @@ impl<'p> Chain<'p> {
             }
             let at = if best.1 == usize::MAX { positions[0] } else { best.1 };
             trial.order.insert(at, i);
+            // A walk gives up only once its cost reaches the limit; every cost is finite (the
+            // problem's accepted ranges), so with an infinite limit it always finishes.
             let cost = self.inc.walk(p, &mut trial, at, f64::INFINITY, Regroup::at(at)).expect("no threshold");
             self.inc.commit(&mut trial, cost);
         }

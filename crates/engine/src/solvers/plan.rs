@@ -70,6 +70,8 @@ impl Incremental {
 
     /// Re-walks the whole plan (its order may have changed length), refreshing cost and snapshots.
     pub fn rebuild(&mut self, p: &Problem, plan: &mut Plan) {
+        // A walk gives up only once its cost reaches the limit; every cost is finite (the
+        // problem's accepted ranges), so with an infinite limit it always finishes.
         let cost = self.walk(p, plan, 0, f64::INFINITY, Regroup::NONE).expect("no threshold");
         self.commit(plan, cost);
     }
