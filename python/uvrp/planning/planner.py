@@ -1,4 +1,4 @@
-"""One group's planner: OMPL's Informed RRT* in SE(2) at the flight altitude, run on the group's
+"""One group's planner: OMPL's Informed RRT* in the plane (R^2) at the flight altitude, run on the group's
 own thread. The straight line is tried first (most legs are free), then a detour around the one
 or two groups in the way, then OMPL with a fixed planning-time budget and its path simplifier.
 Given the group's speed, the straight line and the detours are checked in time against where
@@ -154,7 +154,9 @@ class GroupPlanner:
     def _ompl(self, start: Point, goal: Point, shadows: list[Shadow], radius: float) -> list[Point] | None:
         ob, og, _ = _load_ompl()
         x0, y0, x1, y1 = self.bounds
-        space = ob.SE2StateSpace()
+        # The plane itself: a heading would serve nothing (the drones are holonomic) and SE(2)'s
+        # distance would mix random headings into the path cost.
+        space = ob.RealVectorStateSpace(2)
         b = ob.RealVectorBounds(2)
         b.setLow(0, x0)
         b.setLow(1, y0)
@@ -167,16 +169,14 @@ class GroupPlanner:
 
         def valid(state) -> bool:
             checks[0] += 1
-            return clear_of((state.getX(), state.getY()), shadows, radius)
+            return clear_of((state[0], state[1]), shadows, radius)
 
         ss.setStateValidityChecker(valid)
         si = ss.getSpaceInformation()
         si.setStateValidityCheckingResolution(self.resolution_m / max(space.getMaximumExtent(), 1e-9))
         s, g = space.allocState(), space.allocState()
         for st, (x, y) in ((s, start), (g, goal)):
-            st.setX(x)
-            st.setY(y)
-            st.setYaw(0.0)
+            st[0], st[1] = x, y
         ss.setStartAndGoalStates(s, g)
         planner = og.InformedRRTstar(si)
         planner.setRange(0.5)  # short extensions: fewer Python validity checks per motion
@@ -191,7 +191,7 @@ class GroupPlanner:
         ss.simplifySolution(ob.PlannerTerminationCondition(
             lambda: checks[0] >= limit or time.perf_counter() > deadline + self.time_budget_s))
         path = ss.getSolutionPath()
-        points = [(path.getState(j).getX(), path.getState(j).getY()) for j in range(path.getStateCount())]
+        points = [(path.getState(j)[0], path.getState(j)[1]) for j in range(path.getStateCount())]
         points[0], points[-1] = start, goal
         return points
 
