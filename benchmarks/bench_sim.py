@@ -1,7 +1,8 @@
 """Simulation speed: how much faster than real time the headless PyBullet simulation with path
-planning flies the (n=5, m=25) plan, on one core (issue 4 target: at least 5x).
+planning flies plans of one size (default n=5, m=25), on one core (issue 4 target: at least 5x;
+issue 11: 50x at (5, 25), 20x at (10, 40)).
 
-Run: .venv/bin/python benchmarks/bench_sim.py [--trials T]
+Run: .venv/bin/python benchmarks/bench_sim.py [--trials T] [--size N,M]
 """
 
 from __future__ import annotations
@@ -17,13 +18,13 @@ from uvrp.experiments.sim_vs_predicted import DEPOT_SEPARATION_M
 from uvrp.sim import simulate
 
 
-def run(trials: int = 3) -> float:
+def run(trials: int = 3, size: tuple[int, int] = (5, 25)) -> float:
     if hasattr(os, "sched_setaffinity"):
         os.sched_setaffinity(0, {sorted(os.sched_getaffinity(0))[0]})  # one core
     factors, walls = [], []
     for solver in ("saga", "lns"):
         for t in range(trials):
-            p = generate("paper", 5, 25, seed=t, min_depot_separation=DEPOT_SEPARATION_M)
+            p = generate("paper", *size, seed=t, min_depot_separation=DEPOT_SEPARATION_M)
             plan = solve(p, solver, seed=t, params={"threads": 1} if solver == "lns" else None)
             r = simulate(p, plan.solution, seed=t).report
             factors.append(r.realtime_factor)
@@ -31,13 +32,16 @@ def run(trials: int = 3) -> float:
             print(f"{solver} instance {t}: simulated {r.actual_time_s:.1f} s in {r.wall_time_s:.2f} s wall "
                   f"= {r.realtime_factor:.1f}x real time ({r.plans} plans, {r.ompl_plans} with OMPL, "
                   f"{r.planning_time_s:.2f} s planning)")
-    print(f"mean {fmean(factors):.1f}x, worst {min(factors):.1f}x faster than real time on one core (target >= 5x)")
+    print(f"{size}: mean {fmean(factors):.1f}x, worst {min(factors):.1f}x faster than real time on one core")
     print(f"machine: {platform.machine()} python {sys.version.split()[0]}")
-    print(f"command: .venv/bin/python benchmarks/bench_sim.py --trials {trials}")
+    print(f"command: .venv/bin/python benchmarks/bench_sim.py --trials {trials} --size {size[0]},{size[1]}")
     return min(factors)
 
 
 if __name__ == "__main__":
     ap = argparse.ArgumentParser()
     ap.add_argument("--trials", type=int, default=3)
-    run(ap.parse_args().trials)
+    ap.add_argument("--size", default="5,25", help="N,M")
+    a = ap.parse_args()
+    n, m = (int(x) for x in a.size.split(","))
+    run(a.trials, (n, m))
