@@ -15,6 +15,7 @@ from dataclasses import dataclass
 from . import _engine
 from .errors import UvrpError
 from .evaluation import DEFAULT_MU, check_mu
+from .limits import MAX_TIME_LIMIT_S
 from .model import Problem
 
 
@@ -42,10 +43,6 @@ class LowerBound:
 
     def with_proven(self, proven: float) -> LowerBound:
         return LowerBound(self.distance, self.time, self.mu, proven)
-
-
-#: The longest time limit anywhere in uvrp (about four months).
-MAX_TIME_LIMIT_S = 1e7
 
 
 def lower_bound(problem: Problem, mu: float = DEFAULT_MU, time_limit: float | None = None,

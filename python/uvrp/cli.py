@@ -19,6 +19,7 @@ from . import __version__
 from .errors import UvrpError
 from .evaluation import DEFAULT_MU, evaluate
 from .generate import MAX_DRONES, MAX_MISSIONS, PRESETS, generate
+from .limits import MAX_COUNT, MAX_SEED, MAX_TIME_LIMIT_S
 from .io import read_problem, read_solution, write_problem, write_solution, problem_to_dict
 from .progress import SimBar, SolverBar, bar
 from .solve import DEFAULT_SOLVER, SOLVERS, solve
@@ -26,10 +27,6 @@ from .solve import DEFAULT_SOLVER, SOLVERS, solve
 
 # ---- Option types: each turns the text into a value in range, or one line saying why not.
 
-MAX_SEED = 2**64 - 1
-MAX_COUNT = 2**64 - 1
-#: Longest time limit (s): about four months; the engine's clock could count far more.
-MAX_TIME_LIMIT_S = 1e7
 MAX_LATENCY_MS = 10_000.0
 
 

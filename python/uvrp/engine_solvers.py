@@ -15,6 +15,7 @@ from typing import Any
 
 from . import _engine
 from .errors import UvrpError
+from .limits import MAX_COUNT, MAX_TIME_LIMIT_S
 from .model import Problem, Solution
 from .result import Progress, ProgressCallback
 
@@ -25,10 +26,6 @@ ENGINE_SOLVERS = ("random", "saga", "lns")
 FINISH_S_PER_SLOT = 4e-6
 FINISH_S = 0.02
 
-MAX_TIME_LIMIT = 1e7
-"""Longest time limit accepted (s, about 116 days): beyond it, limits are typing mistakes."""
-MAX_COUNT = 2**64 - 1
-"""Seeds, iteration limits and integer parameters are 64-bit unsigned integers in the engine."""
 
 
 def check_count(name: str, value: Any, smallest: int = 0) -> int:
@@ -39,10 +36,10 @@ def check_count(name: str, value: Any, smallest: int = 0) -> int:
 
 
 def check_seconds(name: str, value: Any) -> float:
-    """A number of seconds in [0, MAX_TIME_LIMIT]."""
+    """A number of seconds in [0, MAX_TIME_LIMIT_S]."""
     seconds = _finite(value)
-    if seconds is None or not 0.0 <= seconds <= MAX_TIME_LIMIT:
-        raise UvrpError(f"{name}: must be a number of seconds in [0, {MAX_TIME_LIMIT:g}], got {value!r}")
+    if seconds is None or not 0.0 <= seconds <= MAX_TIME_LIMIT_S:
+        raise UvrpError(f"{name}: must be a number of seconds in [0, {MAX_TIME_LIMIT_S:g}], got {value!r}")
     return seconds
 
 

@@ -6,6 +6,7 @@ from __future__ import annotations
 import numpy as np
 
 from .errors import UvrpError
+from .limits import MAX_SEED
 from .model import Drone, Mission, Problem
 
 PRESETS = ("paper",)
@@ -13,8 +14,6 @@ PRESETS = ("paper",)
 #: What the generator makes at most (memory, not the model, sets these).
 MAX_DRONES = 100_000
 MAX_MISSIONS = 200_000  # the engine's limit
-#: Seeds are unsigned 64-bit integers everywhere in uvrp.
-MAX_SEED = 2**64 - 1
 
 #: The paper preset's constants.
 PAPER_WORKSPACE_M = 4.0

@@ -9,10 +9,9 @@ from numbers import Integral, Real
 from typing import Any
 
 from ..errors import UvrpError
+from ..limits import MAX_SEED
 from ..solve import SOLVERS
 
-SEED_LIMIT = 2**64
-"""Seeds are unsigned 64-bit integers (numpy's SeedSequence and the engine take no more)."""
 
 
 def _is_int(value: Any) -> bool:
@@ -31,7 +30,7 @@ def count(value: Any, name: str) -> int:
 
 
 def seed(value: Any, name: str = "seed") -> int:
-    if not _is_int(value) or not 0 <= value < SEED_LIMIT:
+    if not _is_int(value) or not 0 <= value <= MAX_SEED:
         raise UvrpError(f"{name}: must be a whole number in [0, 2**64), got {value!r}")
     return int(value)
 

@@ -14,6 +14,8 @@ from ..io import problem_to_dict, write_json
 from ..model import Problem, Solution
 from ..schedule import execute
 from ..errors import UvrpError
+from ..generate import check_int
+from ..limits import MAX_SEED
 from .backend import MAX_SIM_TIME_S, Deadlock, SimBackend, SimConfig
 from .jams import summary as jam_summary
 
@@ -93,8 +95,7 @@ def simulate(problem: Problem, solution: Solution, config: SimConfig = SimConfig
     `progress(simulated_s, predicted_s)` is called about once per simulated second."""
     from ..planning.planner import seed_ompl
 
-    if isinstance(seed, bool) or not isinstance(seed, int) or not 0 <= seed < 2**64:
-        raise UvrpError(f"seed: must be an integer in [0, 2**64 - 1], got {seed!r:.40}")
+    check_int("seed", seed, 0, MAX_SEED)
     solution.check(problem)
     predicted = evaluate(problem, solution).objective
     if predicted.time > MAX_SIM_TIME_S / 3:
