@@ -337,6 +337,15 @@ def test_a_directory_as_output_is_refused(tmp_path):
 # ---- Ctrl-C: the first stops the search and writes the best plan, the second aborts
 
 
+def _cpu_seconds(pid: int) -> float:
+    """User plus system CPU time of a process (Linux /proc), 0 once it is gone."""
+    try:
+        fields = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()
+        return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
+    except (OSError, ValueError, IndexError):
+        return 0.0
+
+
 def _interrupt(argv: list[str], tmp_path: Path, signals: int) -> tuple[subprocess.CompletedProcess, Path]:
     import time
 
@@ -345,7 +354,11 @@ def _interrupt(argv: list[str], tmp_path: Path, signals: int) -> tuple[subproces
     out = tmp_path / "out.json"
     proc = subprocess.Popen([sys.executable, "-m", "uvrp._entry", "solve", str(p), *argv, "-o", str(out)],
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-    time.sleep(3)  # imports and the start of the search (the time limit is far away)
+    # Interrupt once the search surely runs: after 1.5 s of the process's own CPU time (its
+    # imports take about 0.5 s), however loaded the machine is; the time limit is far away.
+    deadline = time.monotonic() + 30
+    while _cpu_seconds(proc.pid) < 1.5 and time.monotonic() < deadline and proc.poll() is None:
+        time.sleep(0.05)
     for _ in range(signals):
         proc.send_signal(signal.SIGINT)
         time.sleep(0.05)
@@ -355,7 +368,7 @@ def _interrupt(argv: list[str], tmp_path: Path, signals: int) -> tuple[subproces
 
 @pytest.mark.parametrize("solver", ["lns", "saga"])
 def test_first_ctrl_c_writes_the_best_plan_so_far(tmp_path, solver):
-    # Budgets far beyond the 3 s before the interrupt.
+    # Budgets far beyond the moment of the interrupt.
     budget = ["--param", "ga_iterations=1000000"] if solver == "saga" else []
     done, out = _interrupt(["--solver", solver, "--time-limit", "60", *budget], tmp_path, signals=1)
     assert done.returncode == 130, done.stderr
