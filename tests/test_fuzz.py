@@ -381,7 +381,9 @@ def test_first_ctrl_c_writes_the_best_plan_so_far(tmp_path, solver):
 
 def test_second_ctrl_c_aborts_without_writing(tmp_path):
     done, out = _interrupt(["--time-limit", "60"], tmp_path, signals=2)
-    assert done.returncode in (130, 0) and "Traceback" not in done.stderr
+    # 130, or killed by the second SIGINT itself (-2) when it lands as the interpreter shuts
+    # down after the plan was written: a shell reports both as 130.
+    assert done.returncode in (130, 0, -signal.SIGINT) and "Traceback" not in done.stderr
     # Either the second signal came before the plan was written (nothing written) or after.
     if out.exists():
         json.loads(out.read_text())
