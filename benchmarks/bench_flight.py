@@ -43,7 +43,7 @@ FAMILIES = {
     "dense-10x40": Family(10, 40),
     "dense-15x60": Family(15, 60),
     "fleet-5x25": Family(5, 25, whole_fleet=True),
-    "close-depots-5x25": Family(5, 25, depot_separation_m=0.3),
+    "close-depots-5x25": Family(5, 25, depot_separation_m=0.22),
     "large-10x40": Family(10, 40, scale=2.0),
 }
 

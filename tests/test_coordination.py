@@ -96,8 +96,24 @@ def test_a_goal_held_for_ever_cannot_be_reached_and_one_held_for_a_while_can():
     # >= 0.3, so no schedule arrives before 10 + 0.3 sqrt 2 = 10.424; the waypoints and retries
     # of the search cost a little more.
     assert 10.0 + 0.3 * math.sqrt(2) - 1e-9 <= tr.end <= 10.6
-    # Holding only until t = 5 at the goal is not possible either: the squatter is there then.
-    assert time_path([(0.0, 0.0), (4.0, 0.0)], 1.0, 0.0, [(squatter, 0.3)], step=0.1, hold_until=5.0) is None
+    # Holding the goal for only 5 s is not possible either: the squatter is there then.
+    assert time_path([(0.0, 0.0), (4.0, 0.0)], 1.0, 0.0, [(squatter, 0.3)], step=0.1, dwell=5.0) is None
+
+
+@settings(max_examples=60, deadline=None)
+@given(others=st.lists(trajectories(), max_size=5), clearance=st.floats(0.1, 0.6))
+def test_a_schedule_is_always_found_when_the_start_is_safe_and_the_path_clear_of_where_all_end(others, clearance):
+    # The completeness the coordination's liveness rests on: the obstacles move through the
+    # path as they like, but end away from it; the start is kept clear by all of them.
+    path = [(0.0, 10.0), (3.0, 10.0), (3.0, 14.0)]
+    start = path[0]
+    moved = [Trajectory((*o.times, o.end + 1.0, o.end + 30.0),
+                        (*[(x + 1.5, y + 12.0) for x, y in o.points], (o.points[-1][0] + 1.5, o.points[-1][1] + 12.0),
+                         (o.points[-1][0], -20.0))) for o in others]
+    if any(first_within(Trajectory.hold(start), o, clearance, 0.0, o.end + 2) is not None for o in moved):
+        return
+    tr = time_path(path, 1.0, 0.0, [(o, clearance) for o in moved], step=0.1)
+    assert tr is not None and tr.at(tr.end) == path[-1]
 
 
 def test_safe_intervals_of_a_point():

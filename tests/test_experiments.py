@@ -173,7 +173,7 @@ def test_sim_vs_predicted_table_of_a_zero_length_plan():
 
     row = {"n": 1, "m": 1, "trial": 0, "seed": 0, "missions": 1, "delivered": 1, "predicted_distance_m": 0.0,
            "actual_distance_m": 0.2, "predicted_time_s": 0.0, "actual_time_s": 1.0, "collisions": 0,
-           "min_separation_m": None, "replans": 0, "plans": 1, "ompl_plans": 0, "planning_time_s": 0.0,
+           "min_separation_m": None, "fallbacks": 0, "plans": 1, "planning_time_s": 0.0,
            "deadlock": False, "deadlock_reason": "", "wall_time_s": 0.1}
     md = SimVsPredicted((row,), ((1, 1),), "lns", 1).markdown()
     assert "| 1, 1 |" in md and "inf" not in md.lower()
@@ -205,8 +205,8 @@ def test_per_size_and_overall_errors_are_the_same_mean_and_cut_short_runs_stand_
     def row(actual, predicted, deadlock=False):
         return {"n": 2, "m": 2, "instance": 0, "trial": 0, "seed": 0, "missions": 2, "delivered": 2 - deadlock,
                 "predicted_distance_m": 10.0, "actual_distance_m": 11.0, "predicted_time_s": predicted,
-                "actual_time_s": actual, "collisions": 0, "min_separation_m": 0.3, "replans": 0, "plans": 1,
-                "ompl_plans": 0, "planning_time_s": 0.0, "deadlock": deadlock, "deadlock_reason": "",
+                "actual_time_s": actual, "collisions": 0, "min_separation_m": 0.3, "fallbacks": 0, "plans": 1,
+                "planning_time_s": 0.0, "deadlock": deadlock, "deadlock_reason": "",
                 "wall_time_s": 1.0}
 
     # Errors +10% and +30% (mean +20%, max +30%); the cut-short run (+900%) is left out.

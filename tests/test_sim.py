@@ -87,67 +87,124 @@ def test_service_times_are_flown_and_every_payload_arrives():
     plan = solve(p, "lns", seed=0)
     r = simulate(p, plan.solution, seed=0)
     assert r.report.delivered == 5 and r.report.collisions == 0 and not r.report.deadlock
-    lifts = [e["t"] for e in r.log["events"] if e["kind"] == "lift"]
-    picks = [e["t"] for e in r.log["events"] if e["kind"] == "pickup"]
-    # A group lifts off once its pickup service time is over.
-    assert all(any(abs(lt - pt - 1.0) < 0.03 for pt in picks) for lt in lifts)
+    picked = {e["mission"]: e["t"] for e in r.log["events"] if e["kind"] == "pickup"}
+    dropped = {e["mission"]: e["t"] for e in r.log["events"] if e["kind"] == "drop"}
+    # A drop comes at least the two service times and the straight carry after the pickup.
+    for i, ms in enumerate(p.missions):
+        carry = math.dist(ms.pickup, ms.delivery) / p.speed
+        assert dropped[i] - picked[i] >= 1.0 + carry + 0.5 - 1e-3
 
 
-def test_a_lone_drone_climbs_and_glides_at_45_degrees():
-    # Depot -> pickup -> delivery -> depot, 2 m each way along a line: take-off and landing
-    # each replace 0.45 m of level flight and 0.45 m of climb by a 45-degree slope of
-    # 0.45 * sqrt(2) m; the time follows at 0.5 m/s.
+def test_a_lone_drone_flies_the_straight_way_with_shallow_climbs():
+    # Depot -> pickup -> delivery -> depot along a line. Climbs and descents are straight slopes
+    # over 1 m (half a shorter leg): 0.45 m up from the ground to the cruise altitude, 0.2 m
+    # between it and the parking altitude. The first leg starts once it is planned and committed.
     from uvrp import Solution
-    from uvrp.sim import crazyflie
 
     p = Problem(drones=(Drone((0.5, 1.0)),), missions=(Mission((2.5, 1.0), (3.5, 1.0), 1.0),), speed=0.5)
-    r = simulate(p, Solution((0,), ((0,),)), seed=0).report
-    h = crazyflie.ALTITUDE_M - crazyflie.RADIUS_M
-    extra = 2 * h * (math.sqrt(2) - 1)
+    cfg = SimConfig()
+    r = simulate(p, Solution((0,), ((0,),)), cfg, seed=0).report
+    up, park = 0.45, 0.2
+    out = math.hypot(1.0, up) + math.hypot(1.0, park)  # depot to pickup, 2 m
+    carry = 2 * math.hypot(0.5, park)  # 1 m
+    home = math.hypot(1.0, park) + 1.0 + math.hypot(1.0, up)  # 3 m
     assert r.predicted_distance_m == pytest.approx(6.0)
-    assert r.actual_distance_m == pytest.approx(6.0 + extra, abs=0.02)
-    assert r.actual_time_s == pytest.approx((6.0 + extra) / 0.5, abs=0.1)
+    # The world moves each drone to its trajectory's point one control step ahead: corners are cut
+    # by a few millimetres in all.
+    assert r.actual_distance_m == pytest.approx(out + carry + home, abs=0.01)
+    start = cfg.plan_budget_s + cfg.commit_s
+    assert r.actual_time_s == pytest.approx(start + (out + carry + home) / 0.5, abs=cfg.dt + 1e-6)
+    assert r.fallbacks == 0 and r.jams_cleared == 0
 
 
-@pytest.mark.parametrize(("solver", "size", "seed"), [
-    ("lns", (5, 25), 2618010926612992928), ("lns", (5, 25), 3531884427578417659),
-    ("lns", (5, 25), 1701966186587989252), ("lns", (5, 25), 2010163693048779419),
-    ("saga", (4, 20), 4361710073044691863), ("saga", (5, 25), 3171741989166892342),
-    ("saga", (5, 25), 7743407640538598701), ("lns", (5, 30), 6416908073060355490)])
-def test_crowded_runs_that_once_collided_or_jammed(solver, size, seed):
-    # Runs from the predicted-vs-simulated experiment: one had a drone join its group from the
-    # passing layer (and collide); the others jammed: on a drone that had stepped aside from
-    # its own pickup, under a drone coming down onto its place, on a drone nudged off the
-    # flight altitude, on a step-aside spot that was taken, two drones taking off side by side,
-    # two groups waiting to lift at almost the same place, each in the other's formation, a
-    # drone caught between layers (one above it, one beside it below).
-    from uvrp.experiments.sim_vs_predicted import DEPOT_SEPARATION_M
-    from uvrp.experiments.table2 import derived_seed
-
-    p = generate("paper", *size, derived_seed(0, *size), min_depot_separation=DEPOT_SEPARATION_M)
-    plan = solve(p, solver, seed=seed, params={"threads": 1} if solver == "lns" else None)
-    r = simulate(p, plan.solution, seed=seed).report
-    assert r.collisions == 0 and not r.deadlock and r.delivered == size[1]
+def _whole_fleet(p):
+    return p.replace(missions=tuple(Mission(m.pickup, m.delivery, float(p.num_drones)) for m in p.missions))
 
 
-@pytest.mark.parametrize("shortcut_m", [0.03, None])
-def test_a_drone_on_a_needless_detour_takes_the_straight_way_at_its_next_look_ahead(shortcut_m):
+@pytest.mark.parametrize(("name", "make"), [
+    ("table 5x25", lambda: generate("paper", 5, 25, 1, min_depot_separation=0.6)),
+    ("dense 8x16", lambda: generate("paper", 8, 16, 2, min_depot_separation=0.3)),
+    ("whole fleet 5x8", lambda: _whole_fleet(generate("paper", 5, 8, 3, min_depot_separation=0.6))),
+    ("close depots 4x10", lambda: generate("paper", 4, 10, 4, min_depot_separation=0.22)),
+    ("pickups on depots", lambda: (lambda p: p.replace(missions=tuple(
+        Mission(p.drones[i % p.num_drones].depot, m.delivery, m.weight) for i, m in enumerate(p.missions))))(
+        generate("paper", 4, 8, 5, min_depot_separation=0.6))),
+])
+def test_every_plan_flies_safely_to_the_end(name, make):
+    # The scheme's guarantee (uvrp.coordination.safety) on instances of every kind: no
+    # collision, every payload delivered, no jam, the clearance kept between drones.
+    p = make()
+    plan = solve(p, "lns", max_iterations=300, seed=0)
+    cfg = SimConfig()
+    r = simulate(p, plan.solution, cfg, seed=0).report
+    assert not r.deadlock, r.deadlock_reason
+    assert r.collisions == 0 and r.delivered == p.num_missions and r.jams_fatal == 0
+    assert r.min_separation_m >= cfg.safety_m + cfg.margin_m - 1e-6
+    assert r.late_plans == 0
+
+
+def test_delayed_and_dropped_messages_slow_planning_but_never_make_it_unsafe():
+    p = generate("paper", 4, 10, 7, min_depot_separation=0.6)
+    plan = solve(p, "lns", max_iterations=300, seed=0)
+    slow = SimConfig(latency_s=0.04, drop_rate=0.4, commit_s=0.5)
+    r = simulate(p, plan.solution, slow, seed=3).report
+    assert r.messages_dropped > 0.3 * r.messages_sent
+    assert not r.deadlock and r.collisions == 0 and r.delivered == p.num_missions and r.late_plans == 0
+    assert r.min_separation_m >= slow.safety_m + slow.margin_m - 1e-6
+    fast = simulate(p, plan.solution, seed=3).report
+    assert r.actual_time_s >= fast.actual_time_s - 1e-9
+
+
+def test_a_run_is_the_same_for_a_seed_whatever_the_planning_took():
+    p = generate("paper", 3, 6, 8, min_depot_separation=0.6)
+    plan = solve(p, "lns", max_iterations=200, seed=0)
+    cfg = SimConfig(drop_rate=0.2)
+    a, b = simulate(p, plan.solution, cfg, seed=5), simulate(p, plan.solution, cfg, seed=5)
+    assert a.log["frames"] == b.log["frames"] and a.log["events"] == b.log["events"]
+
+
+def test_depots_closer_than_the_clearance_are_refused_before_flying():
     from uvrp import Solution
-    from uvrp.schedule import Scheduler
-    from uvrp.sim.backend import SimBackend
+    from uvrp.errors import UvrpError
 
-    p = Problem(drones=(Drone((0.5, 1.0)),), missions=(Mission((3.5, 1.0), (3.5, 2.0), 1.0),), speed=0.5)
-    b = SimBackend(p, Solution((0,), ((0,),)), SimConfig(shortcut_m=shortcut_m))
-    Scheduler(p, Solution((0,), ((0,),)), b).start()
-    a = b.agents["d0"]
-    while a.phase != "fly":
-        b._tick()
-    goal = a.goal
-    a.path, a.segment_start = [(2.0, 2.0), goal], a.centre  # as if planned round someone now gone
-    for _ in range(int(0.5 / b.cfg.dt)):
-        b._tick()
-    if shortcut_m is None:
-        assert a.path[0] == (2.0, 2.0)
-    else:
-        assert a.path == [goal]
-    b.close()
+    p = Problem(drones=(Drone((1.0, 1.0)), Drone((1.1, 1.0))), missions=(Mission((2.0, 2.0), (3.0, 3.0), 1.0),),
+                speed=0.5)
+    with pytest.raises(UvrpError, match=r"drones\[0\] and drones\[1\]: depots are 0.100 m apart"):
+        simulate(p, Solution((0,), ((0,),)), seed=0)
+
+
+def test_agents_hold_no_reference_to_each_other_or_to_the_world():
+    # Decentralised by construction: walk everything an agent can reach from its attributes.
+    from uvrp.coordination.agent import Agent
+    from uvrp.coordination.legs import legs
+    from uvrp.coordination.protocol import Bus
+    from uvrp.sim.world import World
+
+    p = generate("paper", 3, 5, 9, min_depot_separation=0.6)
+    plan = solve(p, "lns", max_iterations=100, seed=0)
+    cfg = SimConfig()
+    all_legs = legs(p, plan.solution)
+    agents = [Agent(k, p, plan.solution, all_legs, cfg.airspace(), cfg.agent()) for k in range(3)]
+    bus = Bus(3, 0.01)
+    for t in (0.0, 0.05, 0.1, 0.2):  # let them plan and talk a little
+        for r, m in bus.due(t):
+            agents[r].receive(t, m)
+        for a in agents:
+            for m in a.step(t)[0]:
+                bus.publish(t, m)
+    seen, stack = set(), [vars(agents[0])]
+    while stack:
+        obj = stack.pop()
+        if id(obj) in seen or isinstance(obj, (str, bytes, int, float)):
+            continue
+        seen.add(id(obj))
+        assert not isinstance(obj, (Agent, World, Bus)) or obj is agents[0], type(obj)
+        if isinstance(obj, dict):
+            stack.extend(obj.keys())
+            stack.extend(obj.values())
+        elif isinstance(obj, (list, tuple, set, frozenset)):
+            stack.extend(obj)
+        elif hasattr(obj, "__dict__"):
+            stack.append(vars(obj))
+        elif hasattr(obj, "__slots__"):
+            stack.extend(getattr(obj, n) for n in obj.__slots__ if hasattr(obj, n))

@@ -1,8 +1,11 @@
-"""Flight coordination in space-time (issue 11), being built. Here so far: trajectories in time
-with exact separation checks (`trajectory`), the scheduling of a spatial path around others'
-trajectories by safe intervals (`safe_intervals`), the plan's legs in priority order (`legs`),
-and formations for any group size (`formation`, which the simulator uses). The simulator's
-agents do not plan with the others yet."""
+"""Flight coordination: prioritised planning in space-time, decentralised over a bus.
+
+`trajectory` (exact separation of timed piecewise-linear paths), `safe_intervals` (SIPP timing
+of a path around others), `legs` (the plan's legs in priority order), `formation` (places for
+any group size), `leg_planner` (one leg against what an agent knows), `protocol` (messages and
+the bus), `agent` (one drone's agent), `safety` (the safety and liveness argument, the airspace
+and the conditions checked before flying).
+"""
 
 from .safe_intervals import safe_intervals, time_path, waypoints
 from .trajectory import Trajectory, closest_approach, first_within, times_within

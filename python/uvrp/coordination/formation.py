@@ -12,7 +12,7 @@ from __future__ import annotations
 
 import itertools
 import math
-from collections.abc import Sequence
+from collections.abc import Iterator, Sequence
 
 Point = tuple[float, float]
 
@@ -29,7 +29,7 @@ def formation_radius(c: int, spacing: float, minimum: float = 0.0) -> float:
 
 
 def formation_places(centre: Point, c: int, radius: float, turn: float = 0.0) -> list[Point]:
-    if c <= 1:
+    if c <= 1 and radius <= 0:
         return [centre]
     x, y = centre
     return [(x + radius * math.cos(turn + 2 * math.pi * j / c), y + radius * math.sin(turn + 2 * math.pi * j / c))
@@ -83,3 +83,42 @@ def _hungarian(cost: list[list[float]]) -> tuple[int, ...]:
     for col in range(1, n + 1):
         order[match[col] - 1] = col - 1
     return tuple(order)
+
+
+#: Formation search: rotations tried per radius, radius step, and how far beyond the smallest
+#: radius the search goes before it gives up (it never needs to on instances that meet the
+#: conditions of `safety`; the argument there says why a radius that works exists).
+TURNS = 12
+RADIUS_STEP_M = 0.05
+MAX_EXTRA_RADIUS_M = 5.0
+
+
+def formation_candidates(pickup: Point, delivery: Point, members: Sequence[Point], statics: Sequence[Point],
+                         delivery_statics: Sequence[Point], spacing: float, clearance: float,
+                         minimum: float = 0.0) -> Iterator[list[tuple[Point, ...]]]:
+    """Formations by growing radius, each radius a list of candidates: offsets from the payload,
+    one per member (in the order of `members`, where they are now, given places by the cheapest
+    assignment), such that every place at the pickup is `clearance` from each of `statics` (in
+    the plane) and every place at the delivery from each of `delivery_statics`; places `spacing`
+    apart. Radii with no candidate are skipped; the search ends `MAX_EXTRA_RADIUS_M` beyond the
+    smallest radius."""
+    c = len(members)
+    shift = (delivery[0] - pickup[0], delivery[1] - pickup[1])
+    r = formation_radius(c, spacing, minimum)
+    limit = r + MAX_EXTRA_RADIUS_M
+    while r <= limit + 1e-12:
+        found = []
+        for j in range(TURNS if r > 0 else 1):
+            places = formation_places(pickup, c, r, 2 * math.pi * j / (TURNS * max(c, 1)))
+            if not (_clear(places, statics, clearance)
+                    and _clear([(x + shift[0], y + shift[1]) for x, y in places], delivery_statics, clearance)):
+                continue
+            _, order = assign_places(members, places)
+            found.append(tuple((places[order[m]][0] - pickup[0], places[order[m]][1] - pickup[1]) for m in range(c)))
+        if found:
+            yield found
+        r = max(r + RADIUS_STEP_M, RADIUS_STEP_M)
+
+
+def _clear(places: Sequence[Point], statics: Sequence[Point], clearance: float) -> bool:
+    return all(math.dist(p, s) >= clearance for p in places for s in statics)

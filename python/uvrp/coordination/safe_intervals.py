@@ -1,18 +1,20 @@
 """Timing a spatial path around others' trajectories: safe-interval path planning (SIPP,
 Phillips and Likhachev 2011) along one fixed path.
 
-OMPL plans in space only (its Python bindings have no space-time planner), so a path from it,
-or a straight line, is given a schedule here: the path is cut into waypoints at most `step`
-apart; each waypoint's *safe intervals* are the times when no obstacle trajectory comes within
-its clearance of it; a search over (waypoint, safe interval) pairs finds the earliest arrival
-at the goal, waiting at waypoints where that helps, and keeps the goal from then until
-`hold_until`. Earliest arrival in each safe interval is all that needs keeping: any later
-arrival in the same interval is reached from it by waiting.
+OMPL plans in space only (its Python bindings have no space-time planner), so a path is given a
+schedule here: the path is cut into waypoints at most `step` apart; each waypoint's *safe
+intervals* are the times when no obstacle trajectory comes within its clearance of it; a search
+over (waypoint, safe interval) pairs finds the earliest arrival at the goal, waiting at waypoints
+where that helps, and keeps the goal for `dwell` seconds after (for ever by default). Earliest
+arrival in each safe interval is all that needs keeping: any later arrival in the same interval
+is reached from it by waiting.
 
 Safety does not rest on the discretisation: every move is checked exactly against every
-obstacle (`trajectory.first_within`), and so is the whole result before it is returned. What
-the discretisation costs is completeness: a schedule that needs a wait between waypoints, or a
-move slower than full speed, is not found (a finer `step` finds more).
+obstacle (`trajectory.first_within`), and so is the whole result before it is returned.
+
+Completeness used by the coordination (`safety`): once every obstacle has made its last move
+(`settled`), each move is tried at that moment too; so if the start is safe from `depart` for
+ever and the whole path is clear of where the obstacles finally stand, a schedule is found.
 """
 
 from __future__ import annotations
@@ -21,13 +23,16 @@ import math
 from collections.abc import Sequence
 from dataclasses import dataclass
 
-from .trajectory import TIME_EPS, Point, Trajectory, first_within, times_within
+from .trajectory import TIME_EPS, Point, Trajectory, first_within, near_box, point_within
 
 #: Obstacles: another agent's trajectory and the distance to keep from its centre.
 Obstacle = tuple[Trajectory, float]
 
 #: Departure retries per move when the straight move itself meets an obstacle.
-MAX_RETRIES = 64
+MAX_RETRIES = 48
+#: Safe intervals keep the full clearance, moves this much less and the final check twice this
+#: much less, so that rounding at a touching moment never rejects what the search built.
+SLACK_M = 1e-9
 
 
 @dataclass(frozen=True)
@@ -45,18 +50,17 @@ def waypoints(path: Sequence[Point], step: float) -> list[Point]:
     out = [tuple(map(float, path[0]))]
     for p, q in zip(path, path[1:]):
         pieces = max(1, math.ceil(math.dist(p, q) / step))
-        out.extend((p[0] + (q[0] - p[0]) * k / pieces, p[1] + (q[1] - p[1]) * k / pieces) for k in range(1, pieces + 1))
+        out.extend(tuple(a + (b - a) * k / pieces for a, b in zip(p, q)) for k in range(1, pieces + 1))
     return out
 
 
 def safe_intervals(point: Point, obstacles: Sequence[Obstacle], t0: float) -> list[tuple[float, float]]:
     """The times from `t0` on when standing at `point` keeps every obstacle's clearance; the last
     interval ends at infinity if the point stays clear once every obstacle has stopped."""
-    here = Trajectory.hold(point, t0)
     settled = max([t0, *(o.end for o, _ in obstacles)]) + 1.0
     unsafe: list[tuple[float, float]] = []
     for other, clearance in obstacles:
-        unsafe.extend(times_within(here, other, clearance, t0, settled))
+        unsafe.extend(point_within(point, other, clearance, t0, settled))
     unsafe.sort()
     free, at = [], t0
     for s, e in unsafe:
@@ -68,62 +72,86 @@ def safe_intervals(point: Point, obstacles: Sequence[Obstacle], t0: float) -> li
     return free
 
 
+def relevant(obstacles: Sequence[Obstacle], path: Sequence[Point], t0: float) -> list[Obstacle]:
+    """The obstacles that can come near the path at or after `t0` (the others cannot matter)."""
+    dims = len(path[0])
+    low = tuple(min(p[d] for p in path) for d in range(dims))
+    high = tuple(max(p[d] for p in path) for d in range(dims))
+    return [(o, c) for o, c in obstacles if near_box(o, low, high, c, t0)]
+
+
 def time_path(path: Sequence[Point], speed: float, depart: float, obstacles: Sequence[Obstacle], *,
-              step: float, hold_until: float = math.inf) -> Trajectory | None:
-    """The earliest schedule along `path` at `speed` from `depart` that keeps every obstacle's
-    clearance and then holds the goal until `hold_until`; None if the search finds none."""
+              step: float, dwell: float = math.inf, first_move: float | None = None) -> Trajectory | None:
+    """The earliest schedule along `path` at `speed` from `depart` (not moving before
+    `first_move`) that keeps every obstacle's clearance and then holds the goal for `dwell`
+    seconds; None if there is none along this path."""
     if not (speed > 0 and step > 0 and math.isfinite(depart)):
         raise ValueError("speed and step must be positive, depart finite")
+    obstacles = relevant(obstacles, path, depart)
     points = waypoints(path, step)
     free = [safe_intervals(q, obstacles, depart) for q in points]
     start = next((j for j, (s, e) in enumerate(free[0]) if s <= depart + TIME_EPS and depart < e), None)
     if start is None:
         return None
+    settled = max([depart, *(o.end for o, _ in obstacles)]) + TIME_EPS
+    earliest = depart if first_move is None else max(depart, first_move)
     frontier = {start: _State(0, start, depart, None, depart)}
     for i in range(len(points) - 1):
-        frontier = _advance(points, free, i, frontier, speed, obstacles)
+        frontier = _advance(points, free, i, frontier, speed, obstacles, earliest if i == 0 else -math.inf, settled)
         if not frontier:
             return None
-    goal = [s for s in frontier.values() if free[-1][s.interval][1] >= hold_until]
+    goal = [s for s in frontier.values() if free[-1][s.interval][1] >= s.arrival + dwell]
     if not goal:
         return None
-    trajectory = _unwind(min(goal, key=lambda s: s.arrival), points)
-    if not _clear(trajectory, obstacles, depart, hold_until):
+    best = min(goal, key=lambda s: s.arrival)
+    trajectory = _unwind(best, points)
+    if len(points) == 1 and first_move is not None and first_move > depart:
+        trajectory = Trajectory((depart,), (points[0],))
+    if not _clear(trajectory, obstacles, depart, best.arrival + dwell):
         return None  # cannot happen if every move was checked; kept as the last line
     return trajectory
 
 
-def _advance(points, free, i, frontier, speed, obstacles) -> dict[int, _State]:
+def _advance(points, free, i, frontier, speed, obstacles, earliest, settled) -> dict[int, _State]:
     """Earliest arrival in each safe interval of waypoint i + 1 from the states at waypoint i."""
     duration = math.dist(points[i], points[i + 1]) / speed
     reached: dict[int, _State] = {}
     for state in frontier.values():
         leave_by = free[i][state.interval][1]
         for j, (s, e) in enumerate(free[i + 1]):
-            if e <= state.arrival + duration:
+            if e <= max(state.arrival, earliest) + duration:
                 continue
-            depart = max(state.arrival, s - duration)
+            depart = max(state.arrival, earliest, s - duration)
             arrival = _first_clear_move(points[i], points[i + 1], depart, duration, min(leave_by, e - duration),
-                                        obstacles)
+                                        obstacles, settled)
             if arrival is not None and (j not in reached or arrival < reached[j].arrival):
                 reached[j] = _State(i + 1, j, arrival, state, arrival - duration)
     return reached
 
 
 def _first_clear_move(p: Point, q: Point, depart: float, duration: float, latest: float,
-                      obstacles: Sequence[Obstacle]) -> float | None:
+                      obstacles: Sequence[Obstacle], settled: float) -> float | None:
     """The arrival of the first move p -> q departing in [depart, latest] that keeps every
-    clearance, trying later departures past each conflict."""
-    for _ in range(MAX_RETRIES):
+    clearance, trying later departures past each conflict, and last the moment everything
+    has stopped (`settled`)."""
+    tries = [depart]
+    for k in range(MAX_RETRIES + 1):
+        if k == MAX_RETRIES:
+            if settled <= depart:
+                return None
+            depart = settled  # the last try: everything holds still from here on
         if depart > latest + TIME_EPS:
             return None
-        move = Trajectory((depart, depart + duration), (p, q))
-        conflict = next((t for other, c in obstacles if (t := first_within(move, other, c, depart, depart + duration))
-                         is not None), None)
+        move = Trajectory((depart, depart + duration), (p, q)) if duration > 0 else Trajectory((depart,), (p,))
+        conflict = next((t for other, c in obstacles
+                         if (t := first_within(move, other, c - SLACK_M, depart, depart + duration)) is not None), None)
         if conflict is None:
             return depart + duration
+        if k == MAX_RETRIES:
+            return None
         # Leave later: at least past the moment of conflict measured from the start of the move.
         depart += max(conflict - depart, duration / 8, 1e-3)
+        tries.append(depart)
     return None
 
 
@@ -145,6 +173,7 @@ def _unwind(state: _State, points: Sequence[Point]) -> Trajectory:
 
 
 def _clear(trajectory: Trajectory, obstacles: Sequence[Obstacle], t0: float, hold_until: float) -> bool:
-    t1 = trajectory.end + 1.0 if math.isinf(hold_until) else max(hold_until, trajectory.end)
-    settled = max([t1, *(o.end + 1.0 for o, _ in obstacles)]) if math.isinf(hold_until) else t1
-    return all(first_within(trajectory, other, c, t0, settled) is None for other, c in obstacles)
+    t1 = max(hold_until, trajectory.end)
+    if math.isinf(t1):
+        t1 = max([trajectory.end, *(o.end for o, _ in obstacles)]) + 1.0
+    return all(first_within(trajectory, other, c - 2 * SLACK_M, t0, t1) is None for other, c in obstacles)

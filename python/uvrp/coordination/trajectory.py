@@ -1,22 +1,29 @@
 """Trajectories in time: where an agent's centre is at every moment, as straight moves between
-timed waypoints in the plane, holding still before the first and after the last.
+timed waypoints (in the plane or in space, any fixed dimension), holding still before the first
+and after the last.
 
-This is what agents publish and plan around (issue 11), so the separation of two of them is
-computed exactly: between breakpoints both move at constant velocity, so their distance is the
-norm of a linear function of time, and its minimum and the moments it crosses a clearance are
-roots of a quadratic.
+This is what agents publish and plan around, so the separation of two of them is computed
+exactly: between breakpoints both move at constant velocity, so their distance is the norm of a
+linear function of time, and its minimum and the moments it crosses a clearance are roots of a
+quadratic. `point_within` does the same for a fixed point against every piece at once (numpy),
+which is what safe intervals need.
 """
 
 from __future__ import annotations
 
+import bisect
 import math
 from collections.abc import Iterator, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
-Point = tuple[float, float]
+import numpy as np
+
+Point = tuple[float, ...]
 
 #: Times closer than this are one moment (keeps degenerate zero-length pieces out).
 TIME_EPS = 1e-9
+#: Points closer than this are one place (rounding in sums of offsets).
+SAME_POINT_M = 1e-9
 
 
 @dataclass(frozen=True)
@@ -26,19 +33,22 @@ class Trajectory:
 
     times: tuple[float, ...]
     points: tuple[Point, ...]
+    _arrays: list = field(default_factory=list, init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "times", tuple(float(t) for t in self.times))
-        object.__setattr__(self, "points", tuple((float(x), float(y)) for x, y in self.points))
+        object.__setattr__(self, "points", tuple(tuple(float(c) for c in p) for p in self.points))
         if not self.times or len(self.times) != len(self.points):
             raise ValueError("a trajectory needs as many times as points, at least one")
-        if any(not math.isfinite(t) for t in self.times) or any(
-                not (math.isfinite(x) and math.isfinite(y)) for x, y in self.points):
+        dims = len(self.points[0])
+        if dims == 0 or any(len(p) != dims for p in self.points):
+            raise ValueError("trajectory points must all have the same, positive dimension")
+        if any(not math.isfinite(t) for t in self.times) or any(not math.isfinite(c) for p in self.points for c in p):
             raise ValueError("trajectory times and points must be finite")
         if any(b < a for a, b in zip(self.times, self.times[1:])):
             raise ValueError("trajectory times must not decrease")
         for (t0, t1), (p, q) in zip(zip(self.times, self.times[1:]), zip(self.points, self.points[1:])):
-            if t1 - t0 <= TIME_EPS and p != q:
+            if t1 - t0 <= TIME_EPS and math.dist(p, q) > SAME_POINT_M:
                 raise ValueError(f"trajectory jumps from {p} to {q} at t = {t0}: a move needs time")
 
     @staticmethod
@@ -61,51 +71,49 @@ class Trajectory:
             return ps[0]
         if t >= ts[-1]:
             return ps[-1]
-        j = _segment_index(ts, t)
+        j = bisect.bisect_right(ts, t) - 1
         return _lerp(ps[j], ps[j + 1], (t - ts[j]) / (ts[j + 1] - ts[j]))
 
     def velocity(self, t: float) -> Point:
         """Velocity just after `t` (zero while holding)."""
         ts, ps = self.times, self.points
         if t < ts[0] or t >= ts[-1]:
-            return (0.0, 0.0)
-        j = _segment_index(ts, t)
+            return (0.0,) * len(ps[0])
+        j = bisect.bisect_right(ts, t) - 1
         dt = ts[j + 1] - ts[j]
         if dt <= TIME_EPS:
-            return (0.0, 0.0)
-        return ((ps[j + 1][0] - ps[j][0]) / dt, (ps[j + 1][1] - ps[j][1]) / dt)
+            return (0.0,) * len(ps[0])
+        return tuple((b - a) / dt for a, b in zip(ps[j], ps[j + 1]))
 
     def breakpoints(self, a: float, b: float) -> list[float]:
         """The waypoint times inside (a, b)."""
-        return [t for t in self.times if a < t < b]
+        ts = self.times
+        return list(ts[bisect.bisect_right(ts, a):bisect.bisect_left(ts, b)])
 
     def then(self, times: Sequence[float], points: Sequence[Point]) -> Trajectory:
         """This trajectory up to `times[0]`, then the given moves (a re-plan from there)."""
         t0 = times[0]
-        kept_t = [t for t in self.times if t < t0]
-        kept_p = [p for t, p in zip(self.times, self.points) if t < t0]
-        return Trajectory((*kept_t, *times), (*kept_p, *points))
+        cut = bisect.bisect_left(self.times, t0 - TIME_EPS)
+        return Trajectory((*self.times[:cut], *times), (*self.points[:cut], *points))
+
+    def shifted(self, offset: Point) -> Trajectory:
+        """The same motion displaced by `offset` (where a group member is, from its centre)."""
+        return Trajectory(self.times, tuple(tuple(c + o for c, o in zip(p, offset)) for p in self.points))
 
     def max_speed(self) -> float:
         speeds = [math.dist(p, q) / (t1 - t0) for (t0, t1), (p, q) in
                   zip(zip(self.times, self.times[1:]), zip(self.points, self.points[1:])) if t1 - t0 > TIME_EPS]
         return max(speeds, default=0.0)
 
-
-def _segment_index(ts: Sequence[float], t: float) -> int:
-    """The `j` with `ts[j] <= t < ts[j + 1]` (binary search; `ts[0] < t < ts[-1]`)."""
-    lo, hi = 0, len(ts) - 1
-    while hi - lo > 1:
-        mid = (lo + hi) // 2
-        if ts[mid] <= t:
-            lo = mid
-        else:
-            hi = mid
-    return lo
+    def arrays(self) -> tuple[np.ndarray, np.ndarray]:
+        """(times, points) as numpy arrays, computed once."""
+        if not self._arrays:
+            self._arrays.append((np.asarray(self.times), np.asarray(self.points)))
+        return self._arrays[0]
 
 
 def _lerp(p: Point, q: Point, f: float) -> Point:
-    return (p[0] + (q[0] - p[0]) * f, p[1] + (q[1] - p[1]) * f)
+    return tuple(a + (b - a) * f for a, b in zip(p, q))
 
 
 def _pieces(a: Trajectory, b: Trajectory, t0: float, t1: float) -> Iterator[tuple[float, float, Point, Point]]:
@@ -120,36 +128,41 @@ def _pieces(a: Trajectory, b: Trajectory, t0: float, t1: float) -> Iterator[tupl
         mid = 0.5 * (s + e)
         pa, pb = a.at(s), b.at(s)
         va, vb = a.velocity(mid), b.velocity(mid)
-        yield s, e, (pa[0] - pb[0], pa[1] - pb[1]), (va[0] - vb[0], va[1] - vb[1])
+        yield s, e, tuple(x - y for x, y in zip(pa, pb)), tuple(x - y for x, y in zip(va, vb))
     if t1 - t0 <= TIME_EPS:
         pa, pb = a.at(t0), b.at(t0)
-        yield t0, t0, (pa[0] - pb[0], pa[1] - pb[1]), (0.0, 0.0)
+        yield t0, t0, tuple(x - y for x, y in zip(pa, pb)), (0.0,) * len(pa)
+
+
+def _dot(u: Point, v: Point) -> float:
+    return sum(x * y for x, y in zip(u, v))
 
 
 def closest_approach(a: Trajectory, b: Trajectory, t0: float, t1: float) -> tuple[float, float]:
     """The smallest distance between `a` and `b` over [t0, t1], and when it occurs (earliest)."""
     best = (math.inf, t0)
-    for s, e, (dx, dy), (wx, wy) in _pieces(a, b, t0, t1):
-        w2 = wx * wx + wy * wy
-        tau = 0.0 if w2 == 0.0 else min(max(-(dx * wx + dy * wy) / w2, 0.0), e - s)
-        d = math.hypot(dx + wx * tau, dy + wy * tau)
-        if d < best[0]:
-            best = (d, s + tau)
+    for s, e, d, w in _pieces(a, b, t0, t1):
+        w2 = _dot(w, w)
+        tau = 0.0 if w2 == 0.0 else min(max(-_dot(d, w) / w2, 0.0), e - s)
+        dist = math.sqrt(sum((x + y * tau) ** 2 for x, y in zip(d, w)))
+        if dist < best[0]:
+            best = (dist, s + tau)
     return best
 
 
 def first_within(a: Trajectory, b: Trajectory, clearance: float, t0: float, t1: float) -> float | None:
     """The first moment in [t0, t1] at which `a` and `b` are closer than `clearance`, if any."""
     c2 = clearance * clearance
-    for s, e, (dx, dy), (wx, wy) in _pieces(a, b, t0, t1):
-        if dx * dx + dy * dy < c2:
+    for s, e, d, w in _pieces(a, b, t0, t1):
+        d2 = _dot(d, d)
+        if d2 < c2:
             return s
         # |d + w tau|^2 < c^2  <=>  w2 tau^2 + 2 (d.w) tau + (d2 - c2) < 0: the first root.
-        w2 = wx * wx + wy * wy
+        w2 = _dot(w, w)
         if w2 == 0.0:
             continue
-        half_b = dx * wx + dy * wy
-        disc = half_b * half_b - w2 * (dx * dx + dy * dy - c2)
+        half_b = _dot(d, w)
+        disc = half_b * half_b - w2 * (d2 - c2)
         if disc <= 0.0 or half_b >= 0.0:
             continue  # never closer than c, or moving apart
         tau = (-half_b - math.sqrt(disc)) / w2
@@ -162,14 +175,14 @@ def times_within(a: Trajectory, b: Trajectory, clearance: float, t0: float, t1: 
     """The intervals of [t0, t1] during which `a` and `b` are closer than `clearance`, merged."""
     c2 = clearance * clearance
     found: list[tuple[float, float]] = []
-    for s, e, (dx, dy), (wx, wy) in _pieces(a, b, t0, t1):
-        w2 = wx * wx + wy * wy
-        d2 = dx * dx + dy * dy
+    for s, e, d, w in _pieces(a, b, t0, t1):
+        w2 = _dot(w, w)
+        d2 = _dot(d, d)
         if w2 == 0.0:
             if d2 < c2:
                 found.append((s, e))
             continue
-        half_b = dx * wx + dy * wy
+        half_b = _dot(d, w)
         disc = half_b * half_b - w2 * (d2 - c2)
         if disc <= 0.0:
             continue
@@ -178,10 +191,68 @@ def times_within(a: Trajectory, b: Trajectory, clearance: float, t0: float, t1: 
         lo, hi = max(lo, 0.0), min(hi, e - s)
         if lo < hi:
             found.append((s + lo, s + hi))
-    return _merge(found)
+    return merge(found)
 
 
-def _merge(intervals: list[tuple[float, float]]) -> list[tuple[float, float]]:
+def point_within(point: Point, b: Trajectory, clearance: float, t0: float, t1: float) -> list[tuple[float, float]]:
+    """`times_within` for an agent standing at `point`, against every piece of `b` at once."""
+    ts, ps = b.arrays()
+    q = np.asarray(point, dtype=float)
+    c2 = clearance * clearance
+    found: list[tuple[float, float]] = []
+    if ts[0] > t0 and float(((ps[0] - q) ** 2).sum()) < c2:  # before b starts
+        found.append((t0, min(float(ts[0]), t1)))
+    if ts[-1] < t1 and float(((ps[-1] - q) ** 2).sum()) < c2:  # after b ends, for ever
+        found.append((max(float(ts[-1]), t0), t1))
+    if len(ts) > 1:
+        lo_i = max(int(np.searchsorted(ts, t0, side="right")) - 1, 0)
+        hi_i = min(int(np.searchsorted(ts, t1, side="left")), len(ts) - 1)
+        if hi_i > lo_i:
+            s, e = ts[lo_i:hi_i], ts[lo_i + 1:hi_i + 1]
+            p0, p1 = ps[lo_i:hi_i], ps[lo_i + 1:hi_i + 1]
+            dur = e - s
+            moving = dur > TIME_EPS
+            w = np.where(moving[:, None], (p1 - p0) / np.where(moving, dur, 1.0)[:, None], 0.0)
+            d = p0 - q
+            w2 = (w * w).sum(axis=1)
+            hb = (d * w).sum(axis=1)
+            d2 = (d * d).sum(axis=1)
+            disc = hb * hb - w2 * (d2 - c2)
+            safe_w2 = np.where(w2 > 0, w2, 1.0)
+            root = np.sqrt(np.maximum(disc, 0.0))
+            lo = np.where(w2 > 0, (-hb - root) / safe_w2, 0.0)
+            hi = np.where(w2 > 0, (-hb + root) / safe_w2, dur)
+            hit = np.where(w2 > 0, disc > 0, d2 < c2)
+            lo, hi = np.maximum(lo, 0.0), np.minimum(hi, dur)
+            keep = hit & (lo < hi)
+            for a_, b_ in zip((s + lo)[keep], (s + hi)[keep]):
+                a_, b_ = max(float(a_), t0), min(float(b_), t1)
+                if a_ < b_:
+                    found.append((a_, b_))
+    return merge(found)
+
+
+def near_box(b: Trajectory, low: Point, high: Point, clearance: float, t0: float) -> bool:
+    """Whether `b` can come within `clearance` of the box [low, high] at or after `t0` (a cheap,
+    conservative test: the box around each of its pieces)."""
+    ts, ps = b.arrays()
+    i = max(int(np.searchsorted(ts, t0, side="right")) - 1, 0)
+    seg = ps[i:]
+    lo = np.asarray(low) - clearance
+    hi = np.asarray(high) + clearance
+    return bool(((seg >= lo) & (seg <= hi)).all(axis=1).any()) or _segments_cross_box(seg, lo, hi)
+
+
+def _segments_cross_box(seg: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> bool:
+    """Whether a piece's own box overlaps the box (pieces whose ends are both outside)."""
+    if len(seg) < 2:
+        return False
+    a, b = seg[:-1], seg[1:]
+    plo, phi = np.minimum(a, b), np.maximum(a, b)
+    return bool(((plo <= hi) & (phi >= lo)).all(axis=1).any())
+
+
+def merge(intervals: list[tuple[float, float]]) -> list[tuple[float, float]]:
     merged: list[tuple[float, float]] = []
     for s, e in sorted(intervals):
         if merged and s <= merged[-1][1] + TIME_EPS:

@@ -99,10 +99,10 @@ class SimVsPredicted:
         lines = [f"Predicted ({self.solver}) against simulated with path planning: {self.instances} instance(s) "
                  f"per size, {self.trials} trials each (the paper: one instance, {PAPER_TRIALS} trials), mean ± 95% CI. "
                  "Errors are actual / predicted - 1 averaged over the runs that finished (max: the worst run); "
-                 "`paper err` is the paper's. Cut short: runs the simulator stopped on a jam.", "",
+                 "`paper err` is the paper's. Cut short: runs the simulator stopped (a planning failure or the time cap).", "",
                  "| n, m | predicted dist (m) | actual dist (m) | dist err | paper err | predicted time (s) "
                  "| actual time (s) | time err | paper err | delivered | collisions | cut short | min sep (m) "
-                 "| re-plans | x real time |",
+                 "| vertical fallbacks | x real time |",
                  "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
         for size in self.sizes:
             rs = self.of(size)
@@ -120,7 +120,7 @@ class SimVsPredicted:
                 f"{pt[0]:.1f} ± {pt[1]:.1f} | {at[0]:.1f} ± {at[1]:.1f} | "
                 f"{_mean_max(_errors(rs, 'actual_time_s', 'predicted_time_s'))} | {perr_t} | {delivered}/{total} | "
                 f"{sum(r['collisions'] for r in rs)} | {sum(r['deadlock'] for r in rs)} | {_min_separation(rs)} | "
-                f"{sum(r['replans'] for r in rs) / len(rs):.0f} | {rt:.0f} |")
+                f"{sum(r['fallbacks'] for r in rs) / len(rs):.0f} | {rt:.0f} |")
         errors = _errors(self.rows, "actual_time_s", "predicted_time_s")
         if errors:
             cut = sum(r["deadlock"] for r in self.rows)
@@ -184,7 +184,7 @@ def _check_flyable(problem) -> None:
     """Refuses a size the depots cannot be spread for (the generator says so) or whose plans
     surely take longer than the simulator flies (the lower bound on J_time says so)."""
     from ..bounds import lower_bound
-    from ..sim.backend import MAX_SIM_TIME_S
+    from ..sim.config import MAX_SIM_TIME_S
 
     limit = MAX_SIM_TIME_S / 3
     if lower_bound(problem, time_limit=0.5).time > limit:

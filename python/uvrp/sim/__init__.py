@@ -1,5 +1,5 @@
-"""Simulation: fly a plan in PyBullet with per-agent path planning, and compare what
-happened with what the plan predicted."""
+"""Simulation: fly a plan in PyBullet with decentralised prioritised planning in space-time
+(`uvrp.coordination`), and compare what happened with what the plan predicted."""
 
 from __future__ import annotations
 
@@ -9,17 +9,18 @@ from collections.abc import Callable
 from dataclasses import asdict, dataclass
 from pathlib import Path
 
-from ..evaluation import evaluate
-from ..io import problem_to_dict, write_json
-from ..model import Problem, Solution
-from ..schedule import execute
+from ..coordination.safety import check_conditions
 from ..errors import UvrpError
+from ..evaluation import evaluate
 from ..generate import check_int
+from ..io import problem_to_dict, write_json
 from ..limits import MAX_SEED
-from .backend import MAX_SIM_TIME_S, Deadlock, SimBackend, SimConfig
+from ..model import Problem, Solution
+from .config import MAX_SIM_TIME_S, SimConfig
+from .flight import fly
 from .jams import summary as jam_summary
 
-__all__ = ["SimConfig", "SimReport", "SimResult", "simulate"]
+__all__ = ["MAX_SIM_TIME_S", "SimConfig", "SimReport", "SimResult", "simulate"]
 
 LOG_FORMAT = "uvrp-simlog/1"
 
@@ -35,11 +36,17 @@ class SimReport:
     collisions: int
     min_separation_m: float
     """Smallest distance between two airborne drones not flying in one group (inf if never two)."""
-    replans: int
     plans: int
-    ompl_plans: int
-    """Plans that needed OMPL (the others were straight lines found free)."""
+    fallbacks: int
+    """Legs that needed the vertical climbs and descents of the liveness argument."""
+    late_plans: int
+    """Plans that reached a drone after they took effect for it (the protocol's bound broken)."""
+    messages_sent: int
+    messages_dropped: int
     planning_time_s: float
+    """Wall time the agents spent planning (the simulation charges `plan_budget_s` per plan)."""
+    planning_max_s: float
+    """The longest single plan (wall time), to set `plan_budget_s` against."""
     deadlock: bool
     deadlock_reason: str
     wall_time_s: float
@@ -75,8 +82,10 @@ class SimReport:
             f"({100 * self.time_error:+.1f}%)",
             f"distance: predicted {self.predicted_distance_m:8.2f} m, actual {self.actual_distance_m:8.2f} m "
             f"({100 * self.distance_error:+.1f}%, includes take-off and landing)",
-            f"planning: {self.plans} plans ({self.ompl_plans} with OMPL), {self.replans} re-plans, "
-            f"{self.planning_time_s:.2f} s; simulated {self.realtime_factor:.1f}x faster than real time",
+            f"planning: {self.plans} legs ({self.fallbacks} with vertical climbs), {self.late_plans} late, "
+            f"{self.planning_time_s:.2f} s (longest {1000 * self.planning_max_s:.0f} ms); messages "
+            f"{self.messages_sent} sent, {self.messages_dropped} dropped; simulated {self.realtime_factor:.1f}x "
+            f"faster than real time",
         ])
 
 
@@ -91,67 +100,56 @@ class SimResult:
 
 def simulate(problem: Problem, solution: Solution, config: SimConfig = SimConfig(), seed: int = 0,
              progress: Callable[[float, float], None] | None = None) -> SimResult:
-    """Flies `solution` in a headless PyBullet world (config.gui for a window).
+    """Flies `solution` in a headless PyBullet world (config.gui for a window). Refuses, before
+    flying, a problem outside the conditions of `uvrp.coordination.safety`.
     `progress(simulated_s, predicted_s)` is called about once per simulated second."""
-    from ..planning.planner import seed_ompl
-
     check_int("seed", seed, 0, MAX_SEED)
     solution.check(problem)
+    check_conditions(problem, config.airspace())
     predicted = evaluate(problem, solution).objective
     if predicted.time > MAX_SIM_TIME_S / 3:
         raise UvrpError(f"simulate: the plan takes {predicted.time:.0f} s (predicted); the simulator flies plans "
                         f"of at most {MAX_SIM_TIME_S / 3:.0f} s")
-    seed_ompl(seed)
     cfg = config
     if cfg.max_time_s is None:
         cfg = SimConfig(**{**asdict(cfg), "max_time_s": min(3 * predicted.time + 120, MAX_SIM_TIME_S)})
     clock = time.perf_counter()
-    backend = SimBackend(problem, solution, cfg)
-    if progress is not None:
-        backend.on_second = lambda t: progress(t, predicted.time)
-    reason = ""
-    try:
-        bound = 100 * (problem.num_missions * (problem.num_drones + 3) + problem.num_drones) + 100
-        scheduler = execute(problem, solution, backend, max_events=bound)
-        backend.settle()
-        events = scheduler.events
-    except Deadlock as e:
-        reason, events = str(e), []
-    finally:
-        backend.close()
-    backend.final_frame()
-    jams = backend.jam_monitor.finish(backend.clock)
+    rec, agents, bus, monitor = fly(problem, solution, cfg, seed,
+                                    None if progress is None else (lambda t: progress(t, predicted.time)))
+    jams = monitor.finish(rec.clock)
     wall = time.perf_counter() - clock
     report = SimReport(
         missions=problem.num_missions,
-        delivered=backend.delivered,
+        delivered=rec.delivered,
         predicted_distance_m=predicted.distance,
-        actual_distance_m=sum(backend.flown),
+        actual_distance_m=sum(rec.flown),
         predicted_time_s=predicted.time,
-        actual_time_s=backend.clock,
-        collisions=backend.collisions,
-        min_separation_m=backend.min_separation,
-        replans=backend.replans,
-        plans=backend.plans,
-        ompl_plans=backend.ompl_plans,
-        planning_time_s=backend.planning_time,
-        deadlock=bool(reason),
-        deadlock_reason=reason,
+        actual_time_s=rec.clock,
+        collisions=rec.collisions,
+        min_separation_m=rec.min_separation,
+        plans=sum(a.plans for a in agents),
+        fallbacks=sum(a.fallbacks for a in agents),
+        late_plans=sum(a.late for a in agents),
+        messages_sent=bus.sent,
+        messages_dropped=bus.dropped,
+        planning_time_s=sum(a.compute_s for a in agents),
+        planning_max_s=max((a.compute_max_s for a in agents), default=0.0),
+        deadlock=bool(rec.stopped),
+        deadlock_reason=rec.stopped,
         wall_time_s=wall,
         **jam_summary(jams),
     )
+    paths = [{"t": 0.0, "agent": f"d{a.drone}",
+              "points": [[round(p[0], 3), round(p[1], 3)] for p in a.view.tracks[a.drone].points]} for a in agents]
     log = {
         "format": LOG_FORMAT,
         "problem": problem_to_dict(problem),
         "solution": {"order": list(solution.order), "drones": [list(g) for g in solution.drones]},
         "config": asdict(cfg),
         "seed": seed,
-        "frames": backend.frames,
-        # The world logs each drop as it happens (also in a run cut short); the scheduler's own
-        # record of the same drop would log it twice.
-        "events": sorted(backend.events + [{"t": round(t, 3), "kind": k, **d} for t, k, d in events if k != "drop"],
-                         key=lambda e: e["t"]),
-        "paths": backend.paths,
+        "frames": rec.frames,
+        "events": sorted(rec.events, key=lambda e: e["t"]),
+        "paths": paths,
         "jams": [asdict(j) for j in jams],
         "summary": {**asdict(report), "min_separation_m": None if math.isinf(report.min_separation_m)
                     else report.min_separation_m},

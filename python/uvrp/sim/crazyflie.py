@@ -6,8 +6,5 @@ MASS_KG = 0.027
 #: Below this distance between drones that do not fly in one group, the simulator counts a
 #: collision (propeller wash makes closer passes unsafe).
 SAFETY_DISTANCE_M = 0.15
-#: Radius of the circle group members keep around the payload (three members end up 0.26 m
-#: apart, two 0.30 m: well above the safety distance).
-FORMATION_RADIUS_M = 0.15
 #: Flight altitude of every leg (the plan is two-dimensional).
 ALTITUDE_M = 0.5

@@ -1,0 +1,265 @@
+"""Planning one leg against everything known about the others (`View`): an approach to a
+formation place, a group's carry, a return home. Pure functions of the shared plan and the
+view, so every agent that plans the same leg from the same view gets the same trajectory.
+
+Each leg is tried along the straight line with shallow climbs and descents first, then with
+vertical ones (the trajectory the liveness argument in `safety` relies on), each timed by safe
+intervals around the others' trajectories.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+
+from ..model import Problem, Solution
+from .formation import formation_candidates
+from .safe_intervals import Obstacle, safe_intervals, time_path
+from .safety import Airspace
+from .trajectory import Point, Trajectory
+
+Point2 = tuple[float, float]
+
+
+class PlanningError(RuntimeError):
+    """No trajectory found for a leg (the conditions of `safety` rule this out)."""
+
+
+@dataclass
+class View:
+    """What one agent knows: every drone's trajectory as far as it has been planned, when each
+    drone is free to start its next leg, the formations chosen and each member's arrival."""
+
+    tracks: list[Trajectory]
+    free_at: list[float]
+    formations: dict[int, tuple[Point2, ...]] = field(default_factory=dict)
+    arrivals: dict[tuple[int, int], float] = field(default_factory=dict)
+
+    @staticmethod
+    def start(problem: Problem, airspace: Airspace) -> View:
+        return View([Trajectory.hold((*d.depot, airspace.ground_m)) for d in problem.drones],
+                    [0.0] * problem.num_drones)
+
+
+@dataclass(frozen=True)
+class Plan:
+    """A planned leg: each drone's trajectory from `since` on (replacing what it had from then)."""
+
+    index: int
+    """The leg's position in the priority order."""
+    moves: tuple[tuple[int, Trajectory], ...]
+    free_at: tuple[tuple[int, float], ...]
+    formation: tuple[int, tuple[Point2, ...]] | None = None
+    arrival: tuple[int, int, float] | None = None
+    """(mission, drone, time) for an approach."""
+    events: tuple[tuple[float, str, int | None, tuple[int, ...]], ...] = ()
+    """(time, kind, mission, drones): 'arrive', 'pickup', 'drop', 'land'."""
+    vertical: bool = False
+    """The fallback with vertical climbs and descents was needed."""
+
+    def apply(self, view: View) -> None:
+        for k, tr in self.moves:
+            view.tracks[k] = view.tracks[k].then(tr.times, tr.points)
+        for k, t in self.free_at:
+            view.free_at[k] = t
+        if self.formation is not None:
+            view.formations[self.formation[0]] = self.formation[1]
+        if self.arrival is not None:
+            view.arrivals[self.arrival[:2]] = self.arrival[2]
+
+
+def _xy(p: Sequence[float]) -> Point2:
+    return (p[0], p[1])
+
+
+def _toward(a: Point2, b: Point2, d: float) -> Point2:
+    length = math.dist(a, b)
+    if length <= 0:
+        return a
+    f = min(d / length, 1.0)
+    return (a[0] + (b[0] - a[0]) * f, a[1] + (b[1] - a[1]) * f)
+
+
+def paths(start: Point, goal: Point, air: Airspace) -> list[list[Point]]:
+    """The straight way from `start` to `goal` through the cruise altitude: with a shallow climb
+    and descent first, then each end vertical in turn, last both vertical (the way the liveness
+    argument uses)."""
+    a, b = _xy(start), _xy(goal)
+    z = air.cruise_m
+    g = min(air.glide_m, 0.5 * math.dist(a, b))
+    vertical = [start, (*a, z), (*b, z), goal]
+    if g <= air.step_m:
+        return [_dedupe(vertical)]
+    up, down = (*_toward(a, b, g), z), (*_toward(b, a, g), z)
+    return [_dedupe(p) for p in ([start, up, down, goal], [start, (*a, z), down, goal],
+                                 [start, up, (*b, z), goal], vertical)]
+
+
+def _dedupe(path: list[Point]) -> list[Point]:
+    out = [path[0]]
+    for p in path[1:]:
+        if math.dist(p, out[-1]) > 1e-12:
+            out.append(p)
+    return out
+
+
+#: A schedule this close to the unhindered flight along the first way is taken without trying the others.
+GOOD_ENOUGH_S = 0.05
+
+
+def _time(candidates: list[list[Point]], speed: float, depart: float, obstacles: list[Obstacle], air: Airspace,
+          first_move: float | None = None) -> tuple[Trajectory, bool]:
+    """The earliest arrival among the candidate ways (the first one if it is hardly delayed);
+    True if it is not the first."""
+    start = depart if first_move is None else max(depart, first_move)
+    best: tuple[Trajectory, bool] | None = None
+    for j, path in enumerate(candidates):
+        tr = time_path(path, speed, depart, obstacles, step=air.step_m, first_move=first_move)
+        if tr is not None and (best is None or tr.end < best[0].end - 1e-9):
+            best = (tr, j > 0)
+        if j == 0 and tr is not None and tr.end <= start + _length(path) / speed + GOOD_ENOUGH_S:
+            break
+    if best is None:
+        raise PlanningError("no trajectory along the straight way, even with vertical climbs")
+    return best
+
+
+def _length(path: Sequence[Point]) -> float:
+    return sum(math.dist(p, q) for p, q in zip(path, path[1:]))
+
+
+def _others(view: View, drones: Sequence[int], air: Airspace, interaction: bool) -> list[Obstacle]:
+    if not interaction:
+        return []
+    mine = set(drones)
+    return [(tr, air.clearance_m) for k, tr in enumerate(view.tracks) if k not in mine]
+
+
+def plan_approach(problem: Problem, solution: Solution, view: View, index: int, mission: int, drone: int,
+                  not_before: float, air: Airspace, interaction: bool = True) -> Plan:
+    """Drone `drone` to its place around `mission`'s pickup, where it parks until the group lifts.
+    The group's first member chooses the formation (`safety` says why it must be then)."""
+    group = tuple(sorted(solution.drones[mission]))
+    pickup, delivery = problem.missions[mission].pickup, problem.missions[mission].delivery
+    formation = None
+    if mission not in view.formations:
+        offsets = choose_formation(problem, solution, view, mission, not_before, air, interaction)
+        formation = (mission, offsets)
+        view_offsets = offsets
+    else:
+        view_offsets = view.formations[mission]
+    off = view_offsets[group.index(drone)]
+    place = (pickup[0] + off[0], pickup[1] + off[1], air.park_m)
+    depart = max(view.free_at[drone], not_before)
+    start = view.tracks[drone].at(depart)
+    tr, vertical = _time(paths(start, place, air), problem.speed, depart,
+                         _others(view, (drone,), air, interaction), air)
+    return Plan(index, ((drone, tr),), (), formation, (mission, drone, tr.end),
+                ((tr.end, "arrive", mission, (drone,)),), vertical)
+
+
+#: Places keep this much more than the clearance, so that rounding never makes a place that is
+#: exactly one clearance away count as closer.
+PLACE_SLACK_M = 0.01
+
+#: Radii beyond the smallest that the formation choice also scores when every place at the
+#: smallest would make a member wait for others to pass (each 0.05 m).
+SOFT_RADII = 6
+
+
+def choose_formation(problem: Problem, solution: Solution, view: View, mission: int, not_before: float,
+                     air: Airspace, interaction: bool = True) -> tuple[Point2, ...]:
+    """The group's places, as offsets from the payload, chosen by its first member.
+
+    Hard (the liveness argument in `safety`): every place is a clearance from every depot and
+    from where every drone stands now, and at the delivery from where every drone outside the
+    group stands. Soft, among those: the earliest delivery, counting the members' ways to their
+    places, the time until each place stays clear of the others' known trajectories for good
+    (a place in the way of a higher leg must wait until it has passed), and what each member's
+    offset adds to its next leg."""
+    group = tuple(sorted(solution.drones[mission]))
+    ms = problem.missions[mission]
+    stands = [_xy(tr.points[-1]) for tr in view.tracks]
+    depots = [d.depot for d in problem.drones]
+    outside = [s for k, s in enumerate(stands) if k not in group]
+    others = _others(view, group, air, interaction)
+    v = problem.speed
+    leave = [max(view.free_at[k], not_before) for k in group]
+    nexts = [_next_target(problem, solution, mission, k) for k in group]
+    carry_s = math.dist(ms.pickup, ms.delivery) / v
+
+    def clear_from(x: float, y: float, t0: float) -> float:
+        if not others:
+            return t0
+        last = safe_intervals((x, y, air.park_m), others, t0)[-1]
+        return last[0] if math.isinf(last[1]) else math.inf
+
+    best: tuple[float, tuple[Point2, ...]] | None = None
+    for extra, candidates in enumerate(formation_candidates(
+            ms.pickup, ms.delivery, [stands[k] for k in group], stands + depots, outside + depots,
+            spacing=air.clearance_m + PLACE_SLACK_M, clearance=air.clearance_m + PLACE_SLACK_M,
+            minimum=air.formation_m if len(group) > 1 else 0.0)):
+        waits = False
+        for offsets in candidates:
+            ready = 0.0
+            for m, (ox, oy) in enumerate(offsets):
+                px, py = ms.pickup[0] + ox, ms.pickup[1] + oy
+                arrive = leave[m] + math.dist(stands[group[m]], (px, py)) / v
+                ready = max(ready, arrive, clear_from(px, py, arrive))
+            delivered = ready + problem.pickup_time + carry_s
+            clear = max(clear_from(ms.delivery[0] + ox, ms.delivery[1] + oy, delivered) for ox, oy in offsets)
+            waits |= clear > delivered + 1e-9 or ready > max(
+                leave[m] + math.dist(stands[group[m]], (ms.pickup[0] + ox, ms.pickup[1] + oy)) / v
+                for m, (ox, oy) in enumerate(offsets)) + 1e-9
+            onward = sum(math.dist((ms.delivery[0] + ox, ms.delivery[1] + oy), nexts[m]) - math.dist(ms.delivery, nexts[m])
+                         for m, (ox, oy) in enumerate(offsets)) / (v * len(group))
+            score = max(delivered, clear) + onward
+            if best is None or score < best[0] - 1e-12:
+                best = (score, offsets)
+        if not waits or extra >= SOFT_RADII:
+            break
+    if best is None:
+        raise PlanningError(f"missions[{mission}]: no formation place clear of the others")
+    return best[1]
+
+
+def _next_target(problem: Problem, solution: Solution, mission: int, drone: int) -> Point2:
+    """Where `drone` goes after `mission`: its next pickup, or home."""
+    later = solution.order[solution.order.index(mission) + 1:]
+    nxt = next((i for i in later if drone in solution.drones[i]), None)
+    return problem.missions[nxt].pickup if nxt is not None else problem.drones[drone].depot
+
+
+def plan_carry(problem: Problem, solution: Solution, view: View, index: int, mission: int, not_before: float,
+               air: Airspace, interaction: bool = True) -> Plan:
+    """The group lifts once every member is at its place (and the pickup time has passed), flies
+    as a rigid formation to the delivery, and parks there around it (dropping the payload)."""
+    group = tuple(sorted(solution.drones[mission]))
+    ms = problem.missions[mission]
+    offsets = view.formations[mission]
+    ready = max(view.arrivals[(mission, k)] for k in group)
+    depart = max(ready, not_before)
+    centre = (*ms.pickup, air.park_m)
+    goal = (*ms.delivery, air.park_m)
+    obstacles: list[Obstacle] = []
+    for tr, clearance in _others(view, group, air, interaction):
+        obstacles.extend((tr.shifted((-ox, -oy, 0.0)), clearance) for ox, oy in offsets)
+    tr, vertical = _time(paths(centre, goal, air), problem.speed, depart, obstacles, air,
+                         first_move=depart + problem.pickup_time)
+    arrived = tr.end
+    drop_end = arrived + problem.dropoff_time
+    moves = tuple((k, tr.shifted((ox, oy, 0.0))) for k, (ox, oy) in zip(group, offsets))
+    return Plan(index, moves, tuple((k, drop_end) for k in group), None, None,
+                ((depart, "pickup", mission, group), (drop_end, "drop", mission, group)), vertical)
+
+
+def plan_return(problem: Problem, view: View, index: int, drone: int, not_before: float, air: Airspace,
+                interaction: bool = True) -> Plan:
+    """Home to the depot, landing on it."""
+    depart = max(view.free_at[drone], not_before)
+    start = view.tracks[drone].at(depart)
+    goal = (*problem.drones[drone].depot, air.ground_m)
+    tr, vertical = _time(paths(start, goal, air), problem.speed, depart,
+                         _others(view, (drone,), air, interaction), air)
+    return Plan(index, ((drone, tr),), ((drone, tr.end),), None, None, ((tr.end, "land", None, (drone,)),), vertical)

@@ -1,0 +1,69 @@
+"""What agents say to each other, and the bus that carries it.
+
+Two messages: a `PlanMessage` carries one planned leg (its trajectories in time, see
+`leg_planner.Plan`); a `Progress` says how many legs, in priority order, the sender has applied
+to its view. Every agent re-sends its own plans until every other agent's progress shows it has
+them, so a dropped message delays planning but is never lost.
+
+The bus delivers each message to every other agent after `latency_s`, or drops it with
+probability `drop_rate` (per receiver, from its own seeded generator, so a run is reproducible).
+Plans take effect `commit_s` after they are made: the protocol assumes a plan reaches every
+agent within that time (with the default re-sending every control step and a 4 ms latency, a
+plan would have to be dropped about ten times in a row to miss it). A plan that arrives after it
+took effect is counted (`late`): the safety argument does not cover it.
+"""
+
+from __future__ import annotations
+
+import heapq
+import itertools
+import random
+from dataclasses import dataclass
+
+from .leg_planner import Plan
+
+
+@dataclass(frozen=True)
+class PlanMessage:
+    sender: int
+    plan: Plan
+
+
+@dataclass(frozen=True)
+class Progress:
+    sender: int
+    known: int
+    """Legs the sender has applied, a prefix of the priority order."""
+
+
+Message = PlanMessage | Progress
+
+
+class Bus:
+    """Broadcast with latency and random drops; the only link between agents."""
+
+    def __init__(self, agents: int, latency_s: float, drop_rate: float = 0.0, seed: int = 0) -> None:
+        self.agents, self.latency_s, self.drop_rate = agents, latency_s, drop_rate
+        self._rng = random.Random(seed)
+        self._queue: list[tuple[float, int, int, Message]] = []
+        self._seq = itertools.count()
+        self.sent = 0
+        self.dropped = 0
+
+    def publish(self, t: float, message: Message) -> None:
+        for receiver in range(self.agents):
+            if receiver == message.sender:
+                continue
+            self.sent += 1
+            if self.drop_rate and self._rng.random() < self.drop_rate:
+                self.dropped += 1
+                continue
+            heapq.heappush(self._queue, (t + self.latency_s, next(self._seq), receiver, message))
+
+    def due(self, t: float) -> list[tuple[int, Message]]:
+        """The messages that have arrived by `t`, as (receiver, message), in sending order."""
+        out = []
+        while self._queue and self._queue[0][0] <= t + 1e-12:
+            _, _, receiver, message = heapq.heappop(self._queue)
+            out.append((receiver, message))
+        return out

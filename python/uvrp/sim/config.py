@@ -1,0 +1,69 @@
+"""The simulator's settings, each checked into the range a flight can use."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from ..coordination.agent import AgentConfig
+from ..coordination.safety import Airspace
+from ..errors import UvrpError
+from . import crazyflie
+
+#: Longest flight the simulator runs (simulated seconds): beyond it a run would take hours.
+MAX_SIM_TIME_S = 4 * 3600.0
+
+
+@dataclass(frozen=True)
+class SimConfig:
+    dt: float = 0.025
+    """Control period (40 Hz)."""
+    latency_s: float = 0.00394
+    """Bus latency; the paper measured up to 3.94 ms."""
+    drop_rate: float = 0.0
+    """Share of messages the bus loses (each receiver draws its own)."""
+    plan_budget_s: float = 0.02
+    """Simulated time one plan takes to make (runs stay reproducible: the wall time is reported apart)."""
+    commit_s: float = 0.1
+    """A plan takes effect this long after it is published (the protocol's delivery bound)."""
+    resend_s: float = 0.025
+    """How often agents re-send plans another agent has not confirmed."""
+    margin_m: float = 0.05
+    """Clearance planned beyond the safety distance."""
+    safety_m: float = crazyflie.SAFETY_DISTANCE_M
+    formation_m: float = 0.0
+    """Smallest radius of a group's formation; 0: as small as one clearance between places allows."""
+    altitude_m: float = crazyflie.ALTITUDE_M
+    glide_m: float = 1.0
+    """Horizontal length of a shallow climb or descent."""
+    step_m: float = 0.1
+    """Waypoint spacing of the safe-interval search."""
+    watchdog_s: float = 30.0
+    """A run in which planning makes no progress for this long is stopped."""
+    log_rate_hz: float = 10.0
+    max_time_s: float | None = None
+    gui: bool = False
+    interaction: bool = True
+    """False: every agent flies as if alone (no planning around the others, drones pass through
+    each other), to measure what interaction costs against what climbs and descents cost."""
+
+    def __post_init__(self) -> None:
+        ranges = {"dt": (1e-3, 1.0), "latency_s": (0.0, 10.0), "drop_rate": (0.0, 0.9),
+                  "plan_budget_s": (1e-3, 10.0), "commit_s": (0.0, 60.0), "resend_s": (1e-3, 60.0),
+                  "margin_m": (0.0, 1.0), "safety_m": (0.01, 10.0), "formation_m": (0.0, 10.0),
+                  "altitude_m": (0.05, 10.0), "glide_m": (0.0, 100.0), "step_m": (0.01, 10.0),
+                  "watchdog_s": (1.0, 3600.0), "log_rate_hz": (0.1, 1000.0), "max_time_s": (0.0, MAX_SIM_TIME_S)}
+        for name, (lo, hi) in ranges.items():
+            value = getattr(self, name)
+            if value is None and name == "max_time_s":
+                continue
+            if isinstance(value, bool) or not isinstance(value, (int, float)) or not lo <= value <= hi:
+                raise UvrpError(f"SimConfig.{name}: must be a number in [{lo:g}, {hi:g}], got {value!r:.40}")
+        self.airspace()  # the levels must fit
+
+    def airspace(self) -> Airspace:
+        return Airspace(cruise_m=self.altitude_m, ground_m=crazyflie.RADIUS_M, clearance_m=self.safety_m + self.margin_m,
+                        glide_m=self.glide_m, step_m=self.step_m, formation_m=self.formation_m)
+
+    def agent(self) -> AgentConfig:
+        return AgentConfig(plan_budget_s=self.plan_budget_s, commit_s=self.commit_s, resend_s=self.resend_s,
+                           interaction=self.interaction)
