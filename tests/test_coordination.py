@@ -204,3 +204,26 @@ def test_each_drone_flies_its_legs_in_priority_order_and_keys_follow_what_legs_w
         if leg.kind == CARRY:
             approaches = [a for a in every if a.kind == APPROACH and a.mission == leg.mission]
             assert len(approaches) == p.required[leg.mission] and all(a.key < leg.key for a in approaches)
+
+
+@settings(max_examples=200, deadline=None)
+@given(a=trajectories(), b=trajectories(), clearance=st.floats(0.05, 2.0), lift=st.floats(-1.0, 1.0))
+def test_the_fast_move_check_agrees_with_the_general_one_in_the_plane_and_in_space(a, b, clearance, lift):
+    from uvrp.coordination.trajectory import move_within
+
+    for j in range(len(a.times) - 1):
+        t0, t1 = a.times[j], a.times[j + 1]
+        if t1 - t0 <= 1e-6:
+            continue
+        p, q = a.points[j], a.points[j + 1]
+        move = Trajectory((t0, t1), (p, q))
+        general = first_within(move, b, clearance, t0, t1)
+        fast = move_within(p, q, t0, t1, b, clearance)
+        assert (general is None) == (fast is None) or abs(closest_approach(move, b, t0, t1)[0] - clearance) < 1e-9
+        if general is not None and fast is not None:
+            assert fast == pytest.approx(general, abs=1e-9)
+        up = Trajectory(b.times, tuple((x, y, lift) for x, y in b.points))
+        fast3 = move_within((*p, 0.0), (*q, 0.0), t0, t1, up, clearance)
+        general3 = first_within(Trajectory((t0, t1), ((*p, 0.0), (*q, 0.0))), up, clearance, t0, t1)
+        assert (general3 is None) == (fast3 is None) or abs(
+            closest_approach(Trajectory((t0, t1), ((*p, 0.0), (*q, 0.0))), up, t0, t1)[0] - clearance) < 1e-9

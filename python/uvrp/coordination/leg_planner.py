@@ -15,7 +15,7 @@ from dataclasses import dataclass, field
 
 from ..model import Problem, Solution
 from .formation import formation_candidates
-from .safe_intervals import Obstacle, safe_intervals, time_path
+from .safe_intervals import Obstacle, all_safe_intervals, time_path
 from .safety import Airspace
 from .trajectory import Point, Trajectory
 
@@ -109,13 +109,13 @@ GOOD_ENOUGH_S = 0.05
 
 
 def _time(candidates: list[list[Point]], speed: float, depart: float, obstacles: list[Obstacle], air: Airspace,
-          first_move: float | None = None) -> tuple[Trajectory, bool]:
+          first_move: float | None = None, dwell: float = math.inf) -> tuple[Trajectory, bool]:
     """The earliest arrival among the candidate ways (the first one if it is hardly delayed);
     True if it is not the first."""
     start = depart if first_move is None else max(depart, first_move)
     best: tuple[Trajectory, bool] | None = None
     for j, path in enumerate(candidates):
-        tr = time_path(path, speed, depart, obstacles, step=air.step_m, first_move=first_move)
+        tr = time_path(path, speed, depart, obstacles, step=air.step_m, first_move=first_move, dwell=dwell)
         if tr is not None and (best is None or tr.end < best[0].end - 1e-9):
             best = (tr, j > 0)
         if j == 0 and tr is not None and tr.end <= start + _length(path) / speed + GOOD_ENOUGH_S:
@@ -136,6 +136,34 @@ def _others(view: View, drones: Sequence[int], air: Airspace, interaction: bool)
     return [(tr, air.clearance_m) for k, tr in enumerate(view.tracks) if k not in mine]
 
 
+def _solo(problem: Problem, view: View, drone: int, goal: Point, not_before: float, air: Airspace,
+          interaction: bool) -> tuple[Trajectory, bool]:
+    """One drone to `goal`: from where its track has it once it is free (up at the cruise
+    altitude right after a drop, say), else from where its track ends, which every leg planned
+    since has kept clear of for ever (the start the liveness argument uses)."""
+    track = view.tracks[drone]
+    obstacles = _others(view, (drone,), air, interaction)
+    depart = max(view.free_at[drone], not_before)
+    early = None
+    if depart < track.end:
+        try:
+            early = _time(paths(track.at(depart), goal, air), problem.speed, depart, obstacles, air)
+        except PlanningError:
+            pass
+        else:
+            way = paths(track.at(depart), goal, air)[0]
+            if early[0].end <= depart + _length(way) / problem.speed + GOOD_ENOUGH_S:
+                return early
+        depart = track.end
+    try:
+        late = _time(paths(track.at(depart), goal, air), problem.speed, depart, obstacles, air)
+    except PlanningError:
+        if early is None:
+            raise
+        return early
+    return early if early is not None and early[0].end <= late[0].end else late
+
+
 def plan_approach(problem: Problem, solution: Solution, view: View, index: int, mission: int, drone: int,
                   not_before: float, air: Airspace, interaction: bool = True) -> Plan:
     """Drone `drone` to its place around `mission`'s pickup, where it parks until the group lifts.
@@ -151,10 +179,7 @@ def plan_approach(problem: Problem, solution: Solution, view: View, index: int, 
         view_offsets = view.formations[mission]
     off = view_offsets[group.index(drone)]
     place = (pickup[0] + off[0], pickup[1] + off[1], air.park_m)
-    depart = max(view.free_at[drone], not_before)
-    start = view.tracks[drone].at(depart)
-    tr, vertical = _time(paths(start, place, air), problem.speed, depart,
-                         _others(view, (drone,), air, interaction), air)
+    tr, vertical = _solo(problem, view, drone, place, not_before, air, interaction)
     return Plan(index, ((drone, tr),), (), formation, (mission, drone, tr.end),
                 ((tr.end, "arrive", mission, (drone,)),), vertical)
 
@@ -189,32 +214,35 @@ def choose_formation(problem: Problem, solution: Solution, view: View, mission: 
     nexts = [_next_target(problem, solution, mission, k) for k in group]
     carry_s = math.dist(ms.pickup, ms.delivery) / v
 
-    def clear_from(x: float, y: float, t0: float) -> float:
-        if not others:
-            return t0
-        last = safe_intervals((x, y, air.park_m), others, t0)[-1]
-        return last[0] if math.isinf(last[1]) else math.inf
-
     best: tuple[float, tuple[Point2, ...]] | None = None
     for extra, candidates in enumerate(formation_candidates(
             ms.pickup, ms.delivery, [stands[k] for k in group], stands + depots, outside + depots,
             spacing=air.clearance_m + PLACE_SLACK_M, clearance=air.clearance_m + PLACE_SLACK_M,
             minimum=air.formation_m if len(group) > 1 else 0.0)):
         waits = False
+        # When each candidate place stays clear of the others' known trajectories for good.
+        places = [(centre[0] + ox, centre[1] + oy, air.park_m) for offsets in candidates for ox, oy in offsets
+                  for centre in (ms.pickup, ms.delivery)]
+        settle = iter(_clear_for_good(places, others, min(leave)))
         for offsets in candidates:
-            ready = 0.0
+            ready, clear = 0.0, 0.0
             for m, (ox, oy) in enumerate(offsets):
-                px, py = ms.pickup[0] + ox, ms.pickup[1] + oy
-                arrive = leave[m] + math.dist(stands[group[m]], (px, py)) / v
-                ready = max(ready, arrive, clear_from(px, py, arrive))
+                at_pickup, at_delivery = next(settle), next(settle)
+                arrive = leave[m] + math.dist(stands[group[m]], (ms.pickup[0] + ox, ms.pickup[1] + oy)) / v
+                ready = max(ready, arrive, at_pickup)
+                clear = max(clear, at_delivery)
             delivered = ready + problem.pickup_time + carry_s
-            clear = max(clear_from(ms.delivery[0] + ox, ms.delivery[1] + oy, delivered) for ox, oy in offsets)
             waits |= clear > delivered + 1e-9 or ready > max(
                 leave[m] + math.dist(stands[group[m]], (ms.pickup[0] + ox, ms.pickup[1] + oy)) / v
                 for m, (ox, oy) in enumerate(offsets)) + 1e-9
             onward = sum(math.dist((ms.delivery[0] + ox, ms.delivery[1] + oy), nexts[m]) - math.dist(ms.delivery, nexts[m])
                          for m, (ox, oy) in enumerate(offsets)) / (v * len(group))
-            score = max(delivered, clear) + onward
+            # A glide into a place (or out of one towards the next target) that passes a mate's
+            # place would meet the mate waiting there: that end must then be flown vertically.
+            vertical = air.clearance_m / v
+            crossings = sum(_glide_meets(stands[group[m]], off, offsets, ms.pickup, air)
+                            + _glide_meets(nexts[m], off, offsets, ms.delivery, air) for m, off in enumerate(offsets))
+            score = max(delivered, clear) + onward + vertical * crossings / len(group)
             if best is None or score < best[0] - 1e-12:
                 best = (score, offsets)
         if not waits or extra >= SOFT_RADII:
@@ -222,6 +250,39 @@ def choose_formation(problem: Problem, solution: Solution, view: View, mission: 
     if best is None:
         raise PlanningError(f"missions[{mission}]: no formation place clear of the others")
     return best[1]
+
+
+def _clear_for_good(points: list[Point], others: list[Obstacle], t0: float) -> list[float]:
+    """For each point, the moment from which it stays clear of every obstacle for ever (t0 if
+    it always is; infinity if it never is)."""
+    if not others:
+        return [t0] * len(points)
+    return [last[0] if math.isinf(last[1]) else math.inf
+            for last in (free[-1] if free else (math.inf, 0.0) for free in all_safe_intervals(points, others, t0))]
+
+
+def _glide_meets(far: Point2, offset: Point2, offsets: Sequence[Point2], centre: Point2, air: Airspace) -> bool:
+    """Whether the shallow glide between the place `centre + offset` (at the parking altitude)
+    and the cruise altitude, on the way to or from `far`, comes within the clearance of another
+    place of the same formation."""
+    px, py = centre[0] + offset[0], centre[1] + offset[1]
+    length = math.dist((px, py), far)
+    g = min(air.glide_m, 0.5 * length)
+    if g <= air.step_m or len(offsets) < 2:
+        return False
+    ux, uy = (far[0] - px) / length, (far[1] - py) / length
+    rise = air.cruise_m - air.park_m
+    c2 = air.clearance_m ** 2
+    for ox, oy in offsets:
+        if (ox, oy) == offset:
+            continue
+        qx, qy = centre[0] + ox - px, centre[1] + oy - py
+        # Along the glide, at s from the place: height rise * s / g above the parking altitude.
+        for j in range(1, 9):
+            s_ = g * j / 8
+            if (qx - ux * s_) ** 2 + (qy - uy * s_) ** 2 + (rise * s_ / g) ** 2 < c2:
+                return True
+    return False
 
 
 def _next_target(problem: Problem, solution: Solution, mission: int, drone: int) -> Point2:
@@ -241,25 +302,47 @@ def plan_carry(problem: Problem, solution: Solution, view: View, index: int, mis
     ready = max(view.arrivals[(mission, k)] for k in group)
     depart = max(ready, not_before)
     centre = (*ms.pickup, air.park_m)
-    goal = (*ms.delivery, air.park_m)
     obstacles: list[Obstacle] = []
     for tr, clearance in _others(view, group, air, interaction):
         obstacles.extend((tr.shifted((-ox, -oy, 0.0)), clearance) for ox, oy in offsets)
-    tr, vertical = _time(paths(centre, goal, air), problem.speed, depart, obstacles, air,
-                         first_move=depart + problem.pickup_time)
-    arrived = tr.end
-    drop_end = arrived + problem.dropoff_time
+    tr, vertical = _carry_dropping_aloft(problem, ms, centre, depart, obstacles, air)
+    if tr is None:  # the way the liveness argument uses: down to the parking altitude, drop there
+        tr, vertical = _time(paths(centre, (*ms.delivery, air.park_m), air), problem.speed, depart, obstacles, air,
+                             first_move=depart + problem.pickup_time)
+        drop_end = tr.end + problem.dropoff_time
+    else:
+        tr, drop_end = tr
     moves = tuple((k, tr.shifted((ox, oy, 0.0))) for k, (ox, oy) in zip(group, offsets))
     return Plan(index, moves, tuple((k, drop_end) for k in group), None, None,
                 ((depart, "pickup", mission, group), (drop_end, "drop", mission, group)), vertical)
 
 
+def _carry_dropping_aloft(problem: Problem, ms, centre: Point, depart: float, obstacles: list[Obstacle],
+                          air: Airspace) -> tuple[tuple[Trajectory, float] | None, bool]:
+    """The carry that drops at the cruise altitude and then descends to park: the members'
+    next legs, planned later, may leave from up there at once instead (`plan_approach` starts
+    from where the drone is). ((trajectory, end of the drop) or None, fallback used)."""
+    above = (*ms.delivery, air.cruise_m)
+    a, b = _xy(centre), ms.delivery
+    g = min(air.glide_m, 0.5 * math.dist(a, b))
+    up = [centre, (*_toward(a, b, g), air.cruise_m), above] if g > air.step_m else [centre, (*a, air.cruise_m), above]
+    ways = [_dedupe(up), _dedupe([centre, (*a, air.cruise_m), above])]
+    try:
+        there, fallback = _time(ways, problem.speed, depart, obstacles, air, first_move=depart + problem.pickup_time,
+                                dwell=problem.dropoff_time)
+    except PlanningError:
+        return None, False
+    drop_end = there.end + problem.dropoff_time
+    down = time_path([above, (*ms.delivery, air.park_m)], problem.speed, drop_end, obstacles, step=air.step_m)
+    if down is None:
+        return None, False
+    held = Trajectory((*there.times, drop_end), (*there.points, above)) if drop_end > there.end else there
+    return (held.then(down.times, down.points), drop_end), fallback
+
+
 def plan_return(problem: Problem, view: View, index: int, drone: int, not_before: float, air: Airspace,
                 interaction: bool = True) -> Plan:
     """Home to the depot, landing on it."""
-    depart = max(view.free_at[drone], not_before)
-    start = view.tracks[drone].at(depart)
     goal = (*problem.drones[drone].depot, air.ground_m)
-    tr, vertical = _time(paths(start, goal, air), problem.speed, depart,
-                         _others(view, (drone,), air, interaction), air)
+    tr, vertical = _solo(problem, view, drone, goal, not_before, air, interaction)
     return Plan(index, ((drone, tr),), ((drone, tr.end),), None, None, ((tr.end, "land", None, (drone,)),), vertical)

@@ -10,7 +10,7 @@ arrival in each safe interval is all that needs keeping: any later arrival in th
 is reached from it by waiting.
 
 Safety does not rest on the discretisation: every move is checked exactly against every
-obstacle (`trajectory.first_within`), and so is the whole result before it is returned.
+obstacle (`trajectory.move_within`), and so is the whole result before it is returned.
 
 Completeness used by the coordination (`safety`): once every obstacle has made its last move
 (`settled`), each move is tried at that moment too; so if the start is safe from `depart` for
@@ -23,7 +23,7 @@ import math
 from collections.abc import Sequence
 from dataclasses import dataclass
 
-from .trajectory import TIME_EPS, Point, Trajectory, first_within, near_box, point_within
+from .trajectory import TIME_EPS, Point, Trajectory, move_within, near_box, point_within, points_within
 
 #: Obstacles: another agent's trajectory and the distance to keep from its centre.
 Obstacle = tuple[Trajectory, float]
@@ -72,6 +72,28 @@ def safe_intervals(point: Point, obstacles: Sequence[Obstacle], t0: float) -> li
     return free
 
 
+def all_safe_intervals(points: Sequence[Point], obstacles: Sequence[Obstacle],
+                       t0: float) -> list[list[tuple[float, float]]]:
+    """`safe_intervals` of every point, computed together (the same result)."""
+    settled = max([t0, *(o.end for o, _ in obstacles)]) + 1.0
+    unsafe: list[list[tuple[float, float]]] = [[] for _ in points]
+    for other, clearance in obstacles:
+        for i, found in enumerate(points_within(points, other, clearance, t0, settled)):
+            unsafe[i].extend(found)
+    out = []
+    for spans in unsafe:
+        spans.sort()
+        free, at = [], t0
+        for s, e in spans:
+            if s > at + TIME_EPS:
+                free.append((at, s))
+            at = max(at, e)
+        if at < settled - TIME_EPS:
+            free.append((at, math.inf))
+        out.append(free)
+    return out
+
+
 def relevant(obstacles: Sequence[Obstacle], path: Sequence[Point], t0: float) -> list[Obstacle]:
     """The obstacles that can come near the path at or after `t0` (the others cannot matter)."""
     dims = len(path[0])
@@ -89,7 +111,7 @@ def time_path(path: Sequence[Point], speed: float, depart: float, obstacles: Seq
         raise ValueError("speed and step must be positive, depart finite")
     obstacles = relevant(obstacles, path, depart)
     points = waypoints(path, step)
-    free = [safe_intervals(q, obstacles, depart) for q in points]
+    free = all_safe_intervals(points, obstacles, depart)
     start = next((j for j, (s, e) in enumerate(free[0]) if s <= depart + TIME_EPS and depart < e), None)
     if start is None:
         return None
@@ -142,9 +164,8 @@ def _first_clear_move(p: Point, q: Point, depart: float, duration: float, latest
             depart = settled  # the last try: everything holds still from here on
         if depart > latest + TIME_EPS:
             return None
-        move = Trajectory((depart, depart + duration), (p, q)) if duration > 0 else Trajectory((depart,), (p,))
         conflict = next((t for other, c in obstacles
-                         if (t := first_within(move, other, c - SLACK_M, depart, depart + duration)) is not None), None)
+                         if (t := move_within(p, q, depart, depart + duration, other, c - SLACK_M)) is not None), None)
         if conflict is None:
             return depart + duration
         if k == MAX_RETRIES:
@@ -169,11 +190,17 @@ def _unwind(state: _State, points: Sequence[Point]) -> Trajectory:
             where.append(where[-1])
         times.append(s.arrival)
         where.append(points[s.waypoint])
-    return Trajectory(times, where)
+    return Trajectory.trusted(tuple(times), tuple(where))
 
 
 def _clear(trajectory: Trajectory, obstacles: Sequence[Obstacle], t0: float, hold_until: float) -> bool:
     t1 = max(hold_until, trajectory.end)
     if math.isinf(t1):
         t1 = max([trajectory.end, *(o.end for o, _ in obstacles)]) + 1.0
-    return all(first_within(trajectory, other, c - 2 * SLACK_M, t0, t1) is None for other, c in obstacles)
+    ts, ps = trajectory.times, trajectory.points
+    pieces = [(ps[0], ps[0], t0, ts[0])] if ts[0] > t0 else []
+    pieces += [(ps[j], ps[j + 1], ts[j], ts[j + 1]) for j in range(len(ts) - 1) if ts[j + 1] > t0]
+    pieces.append((ps[-1], ps[-1], max(ts[-1], t0), t1))
+    # (The trajectory starts at t0: no piece reaches before it.)
+    return all(move_within(p, q, a, b, other, c - 2 * SLACK_M) is None
+               for other, c in obstacles for p, q, a, b in pieces if b > a)

@@ -51,6 +51,16 @@ class Trajectory:
             if t1 - t0 <= TIME_EPS and math.dist(p, q) > SAME_POINT_M:
                 raise ValueError(f"trajectory jumps from {p} to {q} at t = {t0}: a move needs time")
 
+    @classmethod
+    def trusted(cls, times: tuple[float, ...], points: tuple[Point, ...]) -> Trajectory:
+        """A trajectory from times and points already known to be valid (built here from valid
+        ones), without checking them again: planning builds many."""
+        tr = object.__new__(cls)
+        object.__setattr__(tr, "times", times)
+        object.__setattr__(tr, "points", points)
+        object.__setattr__(tr, "_arrays", [])
+        return tr
+
     @staticmethod
     def hold(point: Point, since: float = 0.0) -> Trajectory:
         """Standing at `point` from `since` on (and, as every trajectory, before)."""
@@ -94,11 +104,15 @@ class Trajectory:
         """This trajectory up to `times[0]`, then the given moves (a re-plan from there)."""
         t0 = times[0]
         cut = bisect.bisect_left(self.times, t0 - TIME_EPS)
-        return Trajectory((*self.times[:cut], *times), (*self.points[:cut], *points))
+        tail = Trajectory(times, points)  # checks the new part; the kept part was checked
+        if cut and math.dist(self.points[cut - 1], tail.points[0]) > SAME_POINT_M \
+                and tail.times[0] - self.times[cut - 1] <= TIME_EPS:
+            raise ValueError(f"trajectory jumps to {tail.points[0]} at t = {t0}: a move needs time")
+        return Trajectory.trusted((*self.times[:cut], *tail.times), (*self.points[:cut], *tail.points))
 
     def shifted(self, offset: Point) -> Trajectory:
         """The same motion displaced by `offset` (where a group member is, from its centre)."""
-        return Trajectory(self.times, tuple(tuple(c + o for c, o in zip(p, offset)) for p in self.points))
+        return Trajectory.trusted(self.times, tuple(tuple(c + o for c, o in zip(p, offset)) for p in self.points))
 
     def max_speed(self) -> float:
         speeds = [math.dist(p, q) / (t1 - t0) for (t0, t1), (p, q) in
@@ -171,6 +185,99 @@ def first_within(a: Trajectory, b: Trajectory, clearance: float, t0: float, t1: 
     return None
 
 
+def move_within(p: Point, q: Point, t0: float, t1: float, b: Trajectory, clearance: float) -> float | None:
+    """`first_within` for a single straight move from `p` at `t0` to `q` at `t1` (the search's
+    inner loop: written out for speed)."""
+    if len(p) == 3:
+        return _move_within_3d(p, q, t0, t1, b, clearance)
+    c2 = clearance * clearance
+    dur = t1 - t0
+    w = tuple((y - x) / dur for x, y in zip(p, q)) if dur > TIME_EPS else (0.0,) * len(p)
+    ts, ps = b.times, b.points
+    last = len(ts) - 1
+    j = bisect.bisect_right(ts, t0) - 1  # b's piece at t0 (-1: before it starts)
+    s = t0
+    while True:
+        if j < 0:
+            e, bp, bv = min(t1, ts[0]), ps[0], None
+        elif j >= last:
+            e, bp, bv = t1, ps[last], None
+        else:
+            e = min(t1, ts[j + 1])
+            span = ts[j + 1] - ts[j]
+            f = (s - ts[j]) / span if span > TIME_EPS else 0.0
+            bp = tuple(x + (y - x) * f for x, y in zip(ps[j], ps[j + 1]))
+            bv = tuple((y - x) / span for x, y in zip(ps[j], ps[j + 1])) if span > TIME_EPS else None
+        ap = tuple(x + v * (s - t0) for x, v in zip(p, w))
+        d = tuple(x - y for x, y in zip(ap, bp))
+        rv = w if bv is None else tuple(x - y for x, y in zip(w, bv))
+        d2 = sum(x * x for x in d)
+        if d2 < c2:
+            return s
+        w2 = sum(x * x for x in rv)
+        if w2 > 0.0:
+            half_b = sum(x * y for x, y in zip(d, rv))
+            if half_b < 0.0:
+                disc = half_b * half_b - w2 * (d2 - c2)
+                if disc > 0.0:
+                    tau = (-half_b - math.sqrt(disc)) / w2
+                    if tau < e - s:
+                        return s + max(tau, 0.0)
+        if e >= t1 - TIME_EPS:
+            return None
+        s = e
+        j += 1
+
+
+def _move_within_3d(p: Point, q: Point, t0: float, t1: float, b: Trajectory, clearance: float) -> float | None:
+    c2 = clearance * clearance
+    dur = t1 - t0
+    px, py, pz = p
+    if dur > TIME_EPS:
+        wx, wy, wz = (q[0] - px) / dur, (q[1] - py) / dur, (q[2] - pz) / dur
+    else:
+        wx = wy = wz = 0.0
+    ts, ps = b.times, b.points
+    last = len(ts) - 1
+    j = bisect.bisect_right(ts, t0) - 1
+    s = t0
+    while True:
+        if j < 0 or j >= last:
+            e = min(t1, ts[0]) if j < 0 else t1
+            bx, by, bz = ps[0] if j < 0 else ps[last]
+            vx, vy, vz = wx, wy, wz
+        else:
+            t_a, t_b = ts[j], ts[j + 1]
+            e = t1 if t_b > t1 else t_b
+            span = t_b - t_a
+            (ax, ay, az), (cx, cy, cz) = ps[j], ps[j + 1]
+            if span > TIME_EPS:
+                f = (s - t_a) / span
+                bx, by, bz = ax + (cx - ax) * f, ay + (cy - ay) * f, az + (cz - az) * f
+                vx, vy, vz = wx - (cx - ax) / span, wy - (cy - ay) / span, wz - (cz - az) / span
+            else:
+                bx, by, bz = ax, ay, az
+                vx, vy, vz = wx, wy, wz
+        k = s - t0
+        dx, dy, dz = px + wx * k - bx, py + wy * k - by, pz + wz * k - bz
+        d2 = dx * dx + dy * dy + dz * dz
+        if d2 < c2:
+            return s
+        w2 = vx * vx + vy * vy + vz * vz
+        if w2 > 0.0:
+            half_b = dx * vx + dy * vy + dz * vz
+            if half_b < 0.0:
+                disc = half_b * half_b - w2 * (d2 - c2)
+                if disc > 0.0:
+                    tau = (-half_b - math.sqrt(disc)) / w2
+                    if tau < e - s:
+                        return s + (tau if tau > 0.0 else 0.0)
+        if e >= t1 - TIME_EPS:
+            return None
+        s = e
+        j += 1
+
+
 def times_within(a: Trajectory, b: Trajectory, clearance: float, t0: float, t1: float) -> list[tuple[float, float]]:
     """The intervals of [t0, t1] during which `a` and `b` are closer than `clearance`, merged."""
     c2 = clearance * clearance
@@ -230,6 +337,53 @@ def point_within(point: Point, b: Trajectory, clearance: float, t0: float, t1: f
                 if a_ < b_:
                     found.append((a_, b_))
     return merge(found)
+
+
+def points_within(points: Sequence[Point], b: Trajectory, clearance: float, t0: float,
+                  t1: float) -> list[list[tuple[float, float]]]:
+    """`point_within` for many points at once (one numpy pass over points x pieces)."""
+    ts, ps = b.arrays()
+    q = np.asarray(points, dtype=float)  # (W, D)
+    c2 = clearance * clearance
+    found: list[list[tuple[float, float]]] = [[] for _ in range(len(q))]
+    if ts[0] > t0:  # before b starts
+        for i in np.nonzero(((ps[0] - q) ** 2).sum(axis=1) < c2)[0]:
+            found[i].append((t0, min(float(ts[0]), t1)))
+    if ts[-1] < t1:  # after b ends, for ever
+        for i in np.nonzero(((ps[-1] - q) ** 2).sum(axis=1) < c2)[0]:
+            found[i].append((max(float(ts[-1]), t0), t1))
+    if len(ts) > 1:
+        lo_i = max(int(np.searchsorted(ts, t0, side="right")) - 1, 0)
+        hi_i = min(int(np.searchsorted(ts, t1, side="left")), len(ts) - 1)
+        if hi_i > lo_i:
+            s, e = ts[lo_i:hi_i], ts[lo_i + 1:hi_i + 1]
+            p0, p1 = ps[lo_i:hi_i], ps[lo_i + 1:hi_i + 1]
+            dur = e - s
+            moving = dur > TIME_EPS
+            w = np.where(moving[:, None], (p1 - p0) / np.where(moving, dur, 1.0)[:, None], 0.0)  # (P, D)
+            # Cheap rejection first: pieces whose box (grown by the clearance) holds no point.
+            lo_box, hi_box = np.minimum(p0, p1) - clearance, np.maximum(p0, p1) + clearance
+            near = ((q[:, None, :] >= lo_box[None]) & (q[:, None, :] <= hi_box[None])).all(axis=2)  # (W, P)
+            wi, pi = np.nonzero(near)
+            if len(wi):
+                d = p0[pi] - q[wi]
+                ww = w[pi]
+                w2 = (ww * ww).sum(axis=1)
+                hb = (d * ww).sum(axis=1)
+                d2 = (d * d).sum(axis=1)
+                disc = hb * hb - w2 * (d2 - c2)
+                safe_w2 = np.where(w2 > 0, w2, 1.0)
+                root = np.sqrt(np.maximum(disc, 0.0))
+                lo = np.where(w2 > 0, (-hb - root) / safe_w2, 0.0)
+                hi = np.where(w2 > 0, (-hb + root) / safe_w2, dur[pi])
+                hit = np.where(w2 > 0, disc > 0, d2 < c2)
+                lo, hi = np.maximum(lo, 0.0), np.minimum(hi, dur[pi])
+                keep = hit & (lo < hi)
+                for i, a_, b_ in zip(wi[keep], (s[pi] + lo)[keep], (s[pi] + hi)[keep]):
+                    a_, b_ = max(float(a_), t0), min(float(b_), t1)
+                    if a_ < b_:
+                        found[i].append((a_, b_))
+    return [merge(f) for f in found]
 
 
 def near_box(b: Trajectory, low: Point, high: Point, clearance: float, t0: float) -> bool:
