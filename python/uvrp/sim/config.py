@@ -27,8 +27,10 @@ class SimConfig:
     """A plan takes effect this long after it is published (the protocol's delivery bound)."""
     resend_s: float = 0.025
     """How often agents re-send plans another agent has not confirmed."""
-    margin_m: float = 0.05
-    """Clearance planned beyond the safety distance."""
+    margin_m: float = 0.01
+    """Clearance planned beyond the safety distance. The single integrator follows its
+    trajectory exactly, so a centimetre (for rounding) is enough; a drone that tracks its
+    setpoint with an error needs that error here (see `uvrp.coordination.safety`)."""
     safety_m: float = crazyflie.SAFETY_DISTANCE_M
     formation_m: float = 0.0
     """Smallest radius of a group's formation; 0: as small as one clearance between places allows."""
