@@ -97,8 +97,8 @@ def test_service_times_are_flown_and_every_payload_arrives():
 
 def test_a_lone_drone_flies_the_straight_way_with_shallow_climbs():
     # Depot -> pickup -> delivery -> depot along a line. Climbs and descents are straight slopes
-    # over 1 m (half a shorter leg): 0.45 m up from the ground to the cruise altitude, 0.2 m
-    # between it and the parking altitude, where the drone waits at the pickup. It drops at the
+    # over 1 m (half a shorter leg): 0.45 m up from the ground to the cruise altitude, one
+    # clearance between it and the parking altitude, where the drone waits at the pickup. It drops at the
     # cruise altitude and flies home from there at once. The first leg starts once it is planned
     # and committed.
     from uvrp import Solution
@@ -106,7 +106,7 @@ def test_a_lone_drone_flies_the_straight_way_with_shallow_climbs():
     p = Problem(drones=(Drone((0.5, 1.0)),), missions=(Mission((2.5, 1.0), (3.5, 1.0), 1.0),), speed=0.5)
     cfg = SimConfig()
     r = simulate(p, Solution((0,), ((0,),)), cfg, seed=0).report
-    up, park = 0.45, 0.2
+    up, park = 0.45, cfg.safety_m + cfg.margin_m
     out = math.hypot(1.0, up) + math.hypot(1.0, park)  # depot to pickup, 2 m
     carry = math.hypot(0.5, park) + 0.5  # 1 m
     home = 2.0 + math.hypot(1.0, up)  # 3 m

@@ -82,7 +82,8 @@ class Agent:
         self.known += 1
         for k, tr in plan.moves:
             if k == self.drone:
-                self._ways.append((tr.start, tr.end, (tr.points[-1][0], tr.points[-1][1])))
+                until = plan.arrival[2] if plan.arrival is not None else tr.end  # an approach ends on arrival
+                self._ways.append((tr.start, until, (tr.points[-1][0], tr.points[-1][1])))
 
     # -- each control step -------------------------------------------------------------------
 

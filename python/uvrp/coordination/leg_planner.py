@@ -15,7 +15,8 @@ from dataclasses import dataclass, field
 
 from ..model import Problem, Solution
 from .formation import formation_candidates
-from .safe_intervals import Obstacle, all_safe_intervals, time_path
+from . import detour
+from .safe_intervals import Obstacle, all_safe_intervals, clear_of, relevant, time_path
 from .safety import Airspace
 from .trajectory import Point, Trajectory
 
@@ -34,7 +35,9 @@ class View:
     tracks: list[Trajectory]
     free_at: list[float]
     formations: dict[int, tuple[Point2, ...]] = field(default_factory=dict)
-    arrivals: dict[tuple[int, int], float] = field(default_factory=dict)
+    arrivals: dict[tuple[int, int], tuple[float, float, float]] = field(default_factory=dict)
+    """(mission, drone) -> (first arrival, leaves, back for good): the member is at its place
+    from its first arrival until it leaves (to let another pass), and from when it is back."""
 
     @staticmethod
     def start(problem: Problem, airspace: Airspace) -> View:
@@ -51,8 +54,8 @@ class Plan:
     moves: tuple[tuple[int, Trajectory], ...]
     free_at: tuple[tuple[int, float], ...]
     formation: tuple[int, tuple[Point2, ...]] | None = None
-    arrival: tuple[int, int, float] | None = None
-    """(mission, drone, time) for an approach."""
+    arrival: tuple[int, int, float, float, float] | None = None
+    """(mission, drone, first arrival, leaves, back for good) for an approach."""
     events: tuple[tuple[float, str, int | None, tuple[int, ...]], ...] = ()
     """(time, kind, mission, drones): 'arrive', 'pickup', 'drop', 'land'."""
     vertical: bool = False
@@ -66,7 +69,7 @@ class Plan:
         if self.formation is not None:
             view.formations[self.formation[0]] = self.formation[1]
         if self.arrival is not None:
-            view.arrivals[self.arrival[:2]] = self.arrival[2]
+            view.arrivals[self.arrival[:2]] = self.arrival[2:]
 
 
 def _xy(p: Sequence[float]) -> Point2:
@@ -106,6 +109,8 @@ def _dedupe(path: list[Point]) -> list[Point]:
 
 #: A schedule this close to the unhindered flight along the first way is taken without trying the others.
 GOOD_ENOUGH_S = 0.05
+#: A leg held up this long along the straight way also tries a detour from OMPL (`detour`).
+DETOUR_AFTER_S = 0.3
 
 
 def _time(candidates: list[list[Point]], speed: float, depart: float, obstacles: list[Obstacle], air: Airspace,
@@ -122,7 +127,36 @@ def _time(candidates: list[list[Point]], speed: float, depart: float, obstacles:
             break
     if best is None:
         raise PlanningError("no trajectory along the straight way, even with vertical climbs")
+    way = candidates[0]
+    if obstacles and len(way) >= 4 and best[0].end > start + _length(way) / speed + DETOUR_AFTER_S:
+        around = detour.blockers(relevant(obstacles, way, depart), depart, best[0].end,
+                                 low_z=air.park_m + 0.5 * air.clearance_m)
+        plane = detour.detour(_xy(way[0]), _xy(way[-1]), around, air.clearance_m)
+        if plane is not None and len(plane) > 2:
+            path = _glide_along(way[0], plane, way[-1], air)
+            tr = time_path(path, speed, depart, obstacles, step=air.step_m, first_move=first_move, dwell=dwell)
+            if tr is not None and tr.end < best[0].end - 1e-9:
+                best = (tr, best[1])
     return best
+
+
+def _glide_along(start: Point, plane: list[Point2], goal: Point, air: Airspace) -> list[Point]:
+    """A way in the plane flown at the cruise altitude, climbing from `start` over its first
+    `glide_m` and descending to `goal` over its last."""
+    total = sum(math.dist(p, q) for p, q in zip(plane, plane[1:]))
+    g = min(air.glide_m, 0.5 * total)
+    z = air.cruise_m
+    out, run = [start], 0.0
+    for p, q in zip(plane, plane[1:]):
+        step = math.dist(p, q)
+        for mark in (g, total - g):  # where the climb ends and the descent begins
+            if run < mark < run + step:
+                out.append((*_toward(p, q, mark - run), z))
+        run += step
+        if run < total - 1e-12 and g < run < total - g:
+            out.append((*q, z))
+    out.append(goal)
+    return _dedupe(out)
 
 
 def _length(path: Sequence[Point]) -> float:
@@ -180,8 +214,49 @@ def plan_approach(problem: Problem, solution: Solution, view: View, index: int, 
     off = view_offsets[group.index(drone)]
     place = (pickup[0] + off[0], pickup[1] + off[1], air.park_m)
     tr, vertical = _solo(problem, view, drone, place, not_before, air, interaction)
-    return Plan(index, ((drone, tr),), (), formation, (mission, drone, tr.end),
-                ((tr.end, "arrive", mission, (drone,)),), vertical)
+    first = leave = tr.end
+    dodging = _arrive_early_and_dodge(problem, tr, place, _others(view, (drone,), air, interaction), air)
+    if dodging is not None:
+        tr, first, leave = dodging
+    return Plan(index, ((drone, tr),), (), formation, (mission, drone, first, leave, tr.end),
+                ((first, "arrive", mission, (drone,)),), vertical)
+
+
+#: An early arrival is worth a dodge when it is at least this much earlier.
+DODGE_GAIN_S = 0.25
+
+
+def _arrive_early_and_dodge(problem: Problem, tr: Trajectory, place: Point, obstacles: list[Obstacle],
+                            air: Airspace) -> tuple[Trajectory, float, float] | None:
+    """`tr` arrives once `place` stays clear for good. If it could be there earlier but someone
+    passes near it in between, arrive early and step down to the ground below the place while
+    they pass (nothing flies that low but near depots, and places keep a clearance from depots):
+    the group may well lift before. (trajectory, first arrival, when it leaves) or None."""
+    start, depart = tr.points[0], tr.start
+    early = None
+    for path in paths(start, place, air):
+        e = time_path(path, problem.speed, depart, obstacles, step=air.step_m, dwell=0.0)
+        if e is not None and (early is None or e.end < early.end):
+            early = e
+    if early is None or early.end > tr.end - DODGE_GAIN_S:
+        return None
+    first = early.end
+    free = all_safe_intervals([place], obstacles, first)[0]
+    if not free or free[0][0] > first + 1e-9 or not math.isinf(free[-1][1]):
+        return None
+    until, settled = free[0][1], free[-1][0]
+    ground = (place[0], place[1], air.ground_m)
+    down = (place[2] - air.ground_m) / problem.speed
+    for shift in (0.05, 0.2, 0.5, 1.0):
+        leave, back = max(first, until - down - shift), settled + shift
+        if back - down <= leave + down:
+            return None
+        times = (*early.times, leave, leave + down, back - down, back)
+        points = (*early.points, place, ground, ground, place)
+        dodge = Trajectory(times, points)
+        if clear_of(dodge, obstacles, depart):
+            return dodge, first, leave
+    return None
 
 
 #: Places keep this much more than the clearance, so that rounding never makes a place that is
@@ -299,8 +374,21 @@ def plan_carry(problem: Problem, solution: Solution, view: View, index: int, mis
     group = tuple(sorted(solution.drones[mission]))
     ms = problem.missions[mission]
     offsets = view.formations[mission]
-    ready = max(view.arrivals[(mission, k)] for k in group)
-    depart = max(ready, not_before)
+    arrivals = [view.arrivals[(mission, k)] for k in group]
+    settled = max(not_before, *(back for _, _, back in arrivals))
+    depart = max(not_before, *(first for first, _, _ in arrivals))
+    if any(leave < depart < back for _, leave, back in arrivals):
+        depart = settled  # someone is away then: wait until everyone is back for good
+    if depart < settled:
+        try:
+            return _plan_carry_from(problem, group, ms, offsets, view, index, mission, depart, air, interaction)
+        except PlanningError:
+            pass  # the group cannot hold its places until it gets away: as the argument has it
+    return _plan_carry_from(problem, group, ms, offsets, view, index, mission, settled, air, interaction)
+
+
+def _plan_carry_from(problem: Problem, group: tuple[int, ...], ms, offsets, view: View, index: int, mission: int,
+                     depart: float, air: Airspace, interaction: bool) -> Plan:
     centre = (*ms.pickup, air.park_m)
     obstacles: list[Obstacle] = []
     for tr, clearance in _others(view, group, air, interaction):

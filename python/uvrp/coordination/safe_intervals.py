@@ -129,7 +129,7 @@ def time_path(path: Sequence[Point], speed: float, depart: float, obstacles: Seq
     trajectory = _unwind(best, points)
     if len(points) == 1 and first_move is not None and first_move > depart:
         trajectory = Trajectory((depart,), (points[0],))
-    if not _clear(trajectory, obstacles, depart, best.arrival + dwell):
+    if not clear_of(trajectory, obstacles, depart, best.arrival + dwell):
         return None  # cannot happen if every move was checked; kept as the last line
     return trajectory
 
@@ -193,7 +193,8 @@ def _unwind(state: _State, points: Sequence[Point]) -> Trajectory:
     return Trajectory.trusted(tuple(times), tuple(where))
 
 
-def _clear(trajectory: Trajectory, obstacles: Sequence[Obstacle], t0: float, hold_until: float) -> bool:
+def clear_of(trajectory: Trajectory, obstacles: Sequence[Obstacle], t0: float, hold_until: float = math.inf) -> bool:
+    """Whether `trajectory` (starting at `t0`) keeps every obstacle's clearance until `hold_until`."""
     t1 = max(hold_until, trajectory.end)
     if math.isinf(t1):
         t1 = max([trajectory.end, *(o.end for o, _ in obstacles)]) + 1.0

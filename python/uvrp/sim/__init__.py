@@ -9,6 +9,7 @@ from collections.abc import Callable
 from dataclasses import asdict, dataclass
 from pathlib import Path
 
+from ..coordination import detour
 from ..coordination.safety import check_conditions
 from ..errors import UvrpError
 from ..evaluation import evaluate
@@ -110,6 +111,7 @@ def simulate(problem: Problem, solution: Solution, config: SimConfig = SimConfig
     if predicted.time > MAX_SIM_TIME_S / 3:
         raise UvrpError(f"simulate: the plan takes {predicted.time:.0f} s (predicted); the simulator flies plans "
                         f"of at most {MAX_SIM_TIME_S / 3:.0f} s")
+    detour.seed(seed)
     cfg = config
     if cfg.max_time_s is None:
         cfg = SimConfig(**{**asdict(cfg), "max_time_s": min(3 * predicted.time + 120, MAX_SIM_TIME_S)})
