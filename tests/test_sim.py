@@ -111,9 +111,9 @@ def test_a_lone_drone_flies_the_straight_way_with_shallow_climbs():
     carry = math.hypot(0.5, park) + 0.5  # 1 m
     home = 2.0 + math.hypot(1.0, up)  # 3 m
     assert r.predicted_distance_m == pytest.approx(6.0)
-    # The world moves each drone to its trajectory's point one control step ahead: corners are cut
-    # by a few millimetres in all.
-    assert r.actual_distance_m == pytest.approx(out + carry + home, abs=0.01)
+    # The world moves each drone to its trajectory's point one control step ahead, cutting
+    # corners: at most one step (12.5 mm at 0.5 m/s) each way at the turn-about over the delivery.
+    assert r.actual_distance_m == pytest.approx(out + carry + home, abs=2 * 0.5 * cfg.dt)
     start = cfg.plan_budget_s + cfg.commit_s
     assert r.actual_time_s == pytest.approx(start + (out + carry + home) / 0.5, abs=cfg.dt + 1e-6)
     assert r.fallbacks == 0 and r.jams_cleared == 0
