@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 from ..model import Problem, Solution
 from .formation import formation_candidates
@@ -128,16 +128,38 @@ def _time(candidates: list[list[Point]], speed: float, depart: float, obstacles:
     if best is None:
         raise PlanningError("no trajectory along the straight way, even with vertical climbs")
     way = candidates[0]
-    if obstacles and len(way) >= 4 and best[0].end > start + _length(way) / speed + DETOUR_AFTER_S:
-        around = detour.blockers(relevant(obstacles, way, depart), depart, best[0].end,
-                                 low_z=air.park_m + 0.5 * air.clearance_m)
-        plane = detour.detour(_xy(way[0]), _xy(way[-1]), around, air.clearance_m)
-        if plane is not None and len(plane) > 2:
-            path = _glide_along(way[0], plane, way[-1], air)
+    if obstacles and best[0].end > start + _length(way) / speed + DETOUR_AFTER_S:
+        for path in _other_ways(way, obstacles, depart, best[0].end, air):
             tr = time_path(path, speed, depart, obstacles, step=air.step_m, first_move=first_move, dwell=dwell)
             if tr is not None and tr.end < best[0].end - 1e-9:
                 best = (tr, best[1])
     return best
+
+
+#: Sidesteps tried for a held-up leg: the middle of the way moved this far to either side (m).
+SIDESTEPS_M = (0.3, -0.3, 0.6, -0.6)
+
+
+def _other_ways(way: list[Point], obstacles: list[Obstacle], depart: float, until: float,
+                air: Airspace) -> list[list[Point]]:
+    """Ways around the drones that hold up the straight `way`: its middle moved to either side,
+    the cruise one clearance higher, and OMPL's way around where those drones will be."""
+    start, goal = way[0], way[-1]
+    a, b = _xy(start), _xy(goal)
+    length = math.dist(a, b)
+    out = []
+    if length > 0:
+        ux, uy = (b[0] - a[0]) / length, (b[1] - a[1]) / length
+        mid = (0.5 * (a[0] + b[0]), 0.5 * (a[1] + b[1]))
+        out += [_glide_along(start, [a, (mid[0] - uy * side, mid[1] + ux * side), b], goal, air)
+                for side in SIDESTEPS_M]
+    higher = replace(air, cruise_m=air.cruise_m + air.clearance_m)
+    out.append(_glide_along(start, [a, b], goal, higher))
+    around = detour.blockers(relevant(obstacles, way, depart), depart, until, low_z=air.park_m + 0.5 * air.clearance_m)
+    plane = detour.detour(a, b, around, air.clearance_m)
+    if plane is not None and len(plane) > 2:
+        out.append(_glide_along(start, plane, goal, air))
+    return out
 
 
 def _glide_along(start: Point, plane: list[Point2], goal: Point, air: Airspace) -> list[Point]:
@@ -233,8 +255,11 @@ def _arrive_early_and_dodge(problem: Problem, tr: Trajectory, place: Point, obst
     they pass (nothing flies that low but near depots, and places keep a clearance from depots):
     the group may well lift before. (trajectory, first arrival, when it leaves) or None."""
     start, depart = tr.points[0], tr.start
+    ways = paths(start, place, air)
+    if tr.end < depart + _length(ways[0]) / problem.speed + DODGE_GAIN_S:
+        return None  # hardly held up: nothing to gain
     early = None
-    for path in paths(start, place, air):
+    for path in ways:
         e = time_path(path, problem.speed, depart, obstacles, step=air.step_m, dwell=0.0)
         if e is not None and (early is None or e.end < early.end):
             early = e
