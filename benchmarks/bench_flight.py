@@ -71,27 +71,33 @@ def fly(job: tuple[str, int]) -> dict:
     f = FAMILIES[name]
     problem = instance(f, seed)
     plan = uvrp.solve(problem, f.solver, seed=seed, params={"threads": 1} if f.solver == "lns" else None)
-    r = simulate(problem, plan.solution, seed=seed).report
-    return {"family": name, "seed": seed, "missions": r.missions, "delivered": r.delivered,
+    try:
+        r = simulate(problem, plan.solution, seed=seed).report
+    except uvrp.UvrpError as e:  # refused before flying: outside the coordination's conditions
+        return {"family": name, "seed": seed, "refused": str(e)}
+    return {"family": name, "seed": seed, "refused": "", "missions": r.missions, "delivered": r.delivered,
             "collisions": r.collisions, "min_sep": r.min_separation_m, "cut_short": r.deadlock,
             "time_err": r.time_error, "dist_err": r.distance_error, "sim_s": r.actual_time_s,
             "wall_s": r.wall_time_s, "jams_cleared": r.jams_cleared, "jam_lost_s": r.jam_time_lost_s,
-            "jams_fatal": r.jams_fatal, "livelocks": r.livelocks}
+            "jams_fatal": r.jams_fatal, "livelocks": r.livelocks, "fallbacks": r.fallbacks, "late": r.late_plans}
 
 
 def summary(name: str, rows: list[dict]) -> str:
+    refused = sum(bool(r["refused"]) for r in rows)
+    rows = [r for r in rows if not r["refused"]]
     done = [r for r in rows if not r["cut_short"]]
     seps = [r["min_sep"] for r in rows if math.isfinite(r["min_sep"])]
     te = [r["time_err"] for r in done]
     de = [r["dist_err"] for r in done]
     rt = sum(r["sim_s"] for r in rows) / max(1e-9, sum(r["wall_s"] for r in rows))
     pct = lambda xs, f: f"{100 * f(xs):+.1f}%" if xs else "-"  # noqa: E731
-    return (f"| {name} | {len(rows)} | {sum(r['delivered'] for r in rows)}/{sum(r['missions'] for r in rows)} "
+    return (f"| {name} | {len(rows)} | {refused} | {sum(r['delivered'] for r in rows)}/{sum(r['missions'] for r in rows)} "
             f"| {sum(r['collisions'] for r in rows)} | {min(seps):.3f} | {sum(r['cut_short'] for r in rows)} "
             f"| {sum(r['jams_fatal'] for r in rows)} | {sum(r['jams_cleared'] for r in rows)} "
             f"({sum(r['jam_lost_s'] for r in rows):.0f} s) | {sum(r['livelocks'] for r in rows)} "
             f"| {pct(te, lambda x: sum(x) / len(x))} | {pct(te, max)} | {pct(de, lambda x: sum(x) / len(x))} "
-            f"| {rt:.0f} |" if seps else f"| {name} | {len(rows)} | - |")
+            f"| {sum(r['fallbacks'] for r in rows) / max(1, len(rows)):.1f} | {sum(r['late'] for r in rows)} "
+            f"| {rt:.0f} |" if seps else f"| {name} | {len(rows)} | {refused} | - |")
 
 
 def main() -> None:
@@ -106,10 +112,12 @@ def main() -> None:
     rows = ProcessRunner(a.workers).map(fly, jobs, None)
     print(f"{a.instances} instances per family (seeds {FIRST_SEED}...), one plan and one flight each; time and "
           "distance errors over the runs that finished. Jams per agent (`uvrp.sim.jams`): fatal (open at the end), "
-          "cleared (count and time lost), livelocks (jams flown through).")
-    print("| family | runs | delivered | collisions | min sep (m) | cut short | fatal jams | cleared jams (lost) "
-          "| livelocks | time err mean | time err max | dist err mean | x real time |")
-    print("|---|---|---|---|---|---|---|---|---|---|---|---|---|")
+          "cleared (count and time lost), livelocks (jams flown through). x real time over two worker processes "
+          "on two cores (see bench_sim.py for one idle core).")
+    print("| family | runs | refused | delivered | collisions | min sep (m) | cut short | fatal jams "
+          "| cleared jams (lost) | livelocks | time err mean | time err max | dist err mean "
+          "| vertical fallbacks per run | late plans | x real time |")
+    print("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|")
     for name in a.families:
         print(summary(name, [r for r in rows if r["family"] == name]))
     print(f"\ncommand: {' '.join([sys.executable, *sys.argv])}")
