@@ -1,5 +1,5 @@
-"""Simulation speed: how much faster than real time the headless PyBullet simulation with path
-planning flies plans of one size (default n=5, m=25), on one core (issue 4 target: at least 5x;
+"""Simulation speed: how much faster than real time the headless PyBullet simulation with its
+coordination flies plans of one size (default n=5, m=25), on one core (issue 4 target: at least 5x;
 issue 11: 50x at (5, 25), 20x at (10, 40)).
 
 Run: .venv/bin/python benchmarks/bench_sim.py [--trials T] [--size N,M]
@@ -30,8 +30,8 @@ def run(trials: int = 3, size: tuple[int, int] = (5, 25)) -> float:
             factors.append(r.realtime_factor)
             walls.append(r.wall_time_s)
             print(f"{solver} instance {t}: simulated {r.actual_time_s:.1f} s in {r.wall_time_s:.2f} s wall "
-                  f"= {r.realtime_factor:.1f}x real time ({r.plans} plans, {r.ompl_plans} with OMPL, "
-                  f"{r.planning_time_s:.2f} s planning)")
+                  f"= {r.realtime_factor:.1f}x real time ({r.plans} legs planned, {r.fallbacks} with vertical "
+                  f"climbs, {r.planning_time_s:.2f} s planning)")
     print(f"{size}: mean {fmean(factors):.1f}x, worst {min(factors):.1f}x faster than real time on one core")
     print(f"machine: {platform.machine()} python {sys.version.split()[0]}")
     print(f"command: .venv/bin/python benchmarks/bench_sim.py --trials {trials} --size {size[0]},{size[1]}")

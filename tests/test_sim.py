@@ -67,6 +67,9 @@ def test_cli_simulate_writes_the_log(tmp_path, capsys):
     write_solution(tmp_path / "s.json", plan.solution, plan.objective)
     assert main(["simulate", str(tmp_path / "p.json"), str(tmp_path / "s.json"), "-q"]) == 0
     assert "payloads delivered: 3/3" in capsys.readouterr().out
+    assert main(["simulate", str(tmp_path / "p.json"), str(tmp_path / "s.json"), "-q", "--drop-rate", "0.5"]) == 0
+    out = capsys.readouterr().out
+    assert "payloads delivered: 3/3" in out and " 0 dropped" not in out
     assert json.loads((tmp_path / "s.simlog.json").read_text())["format"] == "uvrp-simlog/1"
     assert main(["simulate", str(tmp_path / "p.json"), str(tmp_path / "s.json"), "--log", str(tmp_path / "p.json")]) == 2
 

@@ -255,7 +255,7 @@ def cmd_simulate(a: argparse.Namespace) -> int:
     _not_an_input(log, a.problem, a.solution, option="--log")
     problem = read_problem(a.problem)
     solution = read_solution(a.solution, problem)
-    cfg = SimConfig(latency_s=a.latency_ms / 1000.0, gui=a.gui)
+    cfg = SimConfig(latency_s=a.latency_ms / 1000.0, drop_rate=a.drop_rate, gui=a.gui)
     with bar("simulating", None, a.quiet, unit="s") as b:
         result = simulate(problem, solution, cfg, seed=a.seed, progress=SimBar(b))
     path = result.write_log(log)
@@ -403,12 +403,14 @@ def build_parser() -> argparse.ArgumentParser:
     experiment_common(sv, "results/sim-vs-predicted")
     sv.set_defaults(func=cmd_sim_vs_predicted)
 
-    sm = sub.add_parser("simulate", help="fly a plan in the PyBullet simulator with path planning")
+    sm = sub.add_parser("simulate", help="fly a plan in the PyBullet simulator (prioritised planning in space-time)")
     sm.add_argument("problem", type=Path)
     sm.add_argument("solution", type=Path)
     sm.add_argument("--log", type=Path, help="JSON log to write (default: SOLUTION.simlog.json)")
     sm.add_argument("--latency-ms", type=_real(0.0, MAX_LATENCY_MS, " ms"), default=3.94,
                     help="message bus latency (default 3.94 ms)")
+    sm.add_argument("--drop-rate", type=_real(0.0, 0.9), default=0.0,
+                    help="share of bus messages lost, 0 ... 0.9 (default 0; agents re-send)")
     sm.add_argument("--seed", type=SEED, default=0)
     sm.add_argument("--gui", action="store_true", help="open PyBullet's window")
     common(sm)

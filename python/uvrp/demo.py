@@ -89,7 +89,7 @@ def run(
         with bar("simulating the plan", None, quiet, unit="s") as b:
             sim = fly(problem, best.solution, seed=seed, progress=SimBar(b))
         files.append(sim.write_log(out / f"simulation-{DEFAULT_SOLVER}.json"))
-        say(f"Simulated in PyBullet with per-agent path planning ({DEFAULT_SOLVER} plan):")
+        say(f"Simulated in PyBullet, coordinated by prioritised planning in space-time ({DEFAULT_SOLVER} plan):")
         say(sim.report.summary())
         say("")
     from .plotting import plot_plan

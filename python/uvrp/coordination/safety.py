@@ -38,9 +38,21 @@ It is conflict-free because the columns at both ends are clear of where everyone
   room, since finitely many discs block a vanishing share of a growing circle;
 - the places of one group are `clearance_m` apart.
 Safe-interval timing (`safe_intervals.time_path`) finds this trajectory when nothing better
-exists: it tries each move at the moment everything has stopped. Planning is tried first along
-the straight line with shallow climbs and descents (`glide_m`), which costs almost no time;
-the vertical version is the fallback the argument uses.
+exists: it tries each move at the moment everything has stopped.
+
+Everything else the planner does to save time keeps that trajectory as its fallback, so the
+argument stands: shallow climbs and descents before vertical ones; sidesteps, a cruise one
+clearance higher and OMPL's way around the drones in the way (`detour`) when the straight way is
+held up; a carry that drops at the cruise altitude and parks as its tail (else it descends and
+drops at the parking altitude); a drone's next leg leaving from where it is when it is free
+(else from where its track ends); an early arrival that steps down to the ground below its
+place while another passes (else arriving once the place stays clear for good); a group lifting
+at its first chance (else once every member is back at its place for good).
+
+**Assumption of the protocol.** Plans take effect `commit_s` after they are published, and
+the argument assumes every agent has them by then (a group's members fly the carry their
+leader planned). Re-sending makes a later delivery unlikely, not impossible; the simulator
+counts plans that arrive late (`late_plans`, 0 in every benchmark run).
 
 **Conditions** (checked before flying, `check_conditions`): 1. depots at least `clearance_m`
 apart; 2. the parking altitude at least `clearance_m` above the ground level and below the
