@@ -204,6 +204,12 @@ def test_each_drone_flies_its_legs_in_priority_order_and_keys_follow_what_legs_w
         if leg.kind == CARRY:
             approaches = [a for a in every if a.kind == APPROACH and a.mission == leg.mission]
             assert len(approaches) == p.required[leg.mission] and all(a.key < leg.key for a in approaches)
+    # Missions rank by predicted start.
+    from uvrp.evaluation import evaluate
+
+    starts = [ms.start_s for ms in evaluate(p, s).missions]
+    carries = [leg.mission for leg in every if leg.kind == CARRY]
+    assert [starts[i] for i in carries] == sorted(starts)
 
 
 @settings(max_examples=200, deadline=None)

@@ -153,6 +153,9 @@ class Agent:
         except lp.PlanningError as e:
             self.failure = f"leg {self.known} ({leg.kind}, drone {self.drone}): {e}"
             return
+        except (ValueError, ArithmeticError) as e:  # a bug: end the run with it named, not a crash
+            self.failure = f"leg {self.known} ({leg.kind}, drone {self.drone}): internal error: {e}"
+            return
         finally:
             spent = time.perf_counter() - clock
             self.compute_s += spent

@@ -251,9 +251,9 @@ DODGE_GAIN_S = 0.25
 def _arrive_early_and_dodge(problem: Problem, tr: Trajectory, place: Point, obstacles: list[Obstacle],
                             air: Airspace) -> tuple[Trajectory, float, float] | None:
     """`tr` arrives once `place` stays clear for good. If it could be there earlier but someone
-    passes near it in between, arrive early and step down to the ground below the place while
-    they pass (nothing flies that low but near depots, and places keep a clearance from depots):
-    the group may well lift before. (trajectory, first arrival, when it leaves) or None."""
+    passes near it in between, arrive early and step one clearance down while they pass
+    (nothing flies that low but depot climbs and descents, and places keep a clearance from
+    depots): the group may well lift before. (trajectory, first arrival, when it leaves) or None."""
     start, depart = tr.points[0], tr.start
     ways = paths(start, place, air)
     if tr.end < depart + _length(ways[0]) / problem.speed + DODGE_GAIN_S:
@@ -270,12 +270,13 @@ def _arrive_early_and_dodge(problem: Problem, tr: Trajectory, place: Point, obst
     if not free or free[0][0] > first + 1e-9 or not math.isinf(free[-1][1]):
         return None
     until, settled = free[0][1], free[-1][0]
-    ground = (place[0], place[1], air.ground_m)
-    down = (place[2] - air.ground_m) / problem.speed
+    # One clearance below the place (or the ground): below every place, and only depot climbs and
+    # descents pass there.
+    ground = (place[0], place[1], max(air.ground_m, place[2] - air.clearance_m))
+    down = (place[2] - ground[2]) / problem.speed
     for shift in (0.05, 0.2, 0.5, 1.0):
-        leave, back = max(first, until - down - shift), settled + shift
-        if back - down <= leave + down:
-            return None
+        leave = max(first, until - down - shift)
+        back = max(settled + shift, leave + 2 * down + 1e-6)  # (a margin for rounding)
         times = (*early.times, leave, leave + down, back - down, back)
         points = (*early.points, place, ground, ground, place)
         dodge = Trajectory(times, points)
