@@ -100,10 +100,10 @@ def test_service_times_are_flown_and_every_payload_arrives():
 
 def test_a_lone_drone_flies_the_straight_way_with_shallow_climbs():
     # Depot -> pickup -> delivery -> depot along a line. Climbs and descents are straight slopes
-    # over 1 m (half a shorter leg): 0.45 m up from the ground to the cruise altitude, one
-    # clearance between it and the parking altitude, where the drone waits at the pickup. It drops at the
-    # cruise altitude and flies home from there at once. The first leg starts once it is planned
-    # and committed.
+    # of one clearance of height per metre, over at most half a leg: 0.45 m up from the ground to
+    # the cruise altitude, one clearance between it and the parking altitude, where the drone
+    # waits at the pickup. It drops at the cruise altitude and flies home from there at once. The
+    # first leg starts once it is planned and committed.
     from uvrp import Solution
 
     p = Problem(drones=(Drone((0.5, 1.0)),), missions=(Mission((2.5, 1.0), (3.5, 1.0), 1.0),), speed=0.5)
@@ -112,7 +112,7 @@ def test_a_lone_drone_flies_the_straight_way_with_shallow_climbs():
     up, park = 0.45, cfg.safety_m + cfg.margin_m
     out = math.hypot(1.0, up) + math.hypot(1.0, park)  # depot to pickup, 2 m
     carry = math.hypot(0.5, park) + 0.5  # 1 m
-    home = 2.0 + math.hypot(1.0, up)  # 3 m
+    home = 1.5 + math.hypot(1.5, up)  # 3 m: the descent onto the depot over its last half
     assert r.predicted_distance_m == pytest.approx(6.0)
     # The world moves each drone to its trajectory's point one control step ahead, cutting
     # corners: at most one step (12.5 mm at 0.5 m/s) each way at the turn-about over the delivery.

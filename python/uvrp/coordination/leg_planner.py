@@ -84,19 +84,29 @@ def _toward(a: Point2, b: Point2, d: float) -> Point2:
     return (a[0] + (b[0] - a[0]) * f, a[1] + (b[1] - a[1]) * f)
 
 
-def paths(start: Point, goal: Point, air: Airspace) -> list[list[Point]]:
+def paths(start: Point, goal: Point, air: Airspace, centre: Point2 | None = None) -> list[list[Point]]:
     """The straight way from `start` to `goal` through the cruise altitude: with a shallow climb
-    and descent first, then each end vertical in turn, last both vertical (the way the liveness
-    argument uses)."""
+    and descent first (one slope: `glide_m` per clearance of height, at most half the way);
+    then, for a place of a formation around `centre`, descending onto it from
+    outside the formation (over none of the other places); then each end vertical in turn, last
+    both vertical (the way the liveness argument uses)."""
     a, b = _xy(start), _xy(goal)
     z = air.cruise_m
     g = min(air.glide_m, 0.5 * math.dist(a, b))
     vertical = [start, (*a, z), (*b, z), goal]
     if g <= air.step_m:
         return [_dedupe(vertical)]
-    up, down = (*_toward(a, b, g), z), (*_toward(b, a, g), z)
-    return [_dedupe(p) for p in ([start, up, down, goal], [start, (*a, z), down, goal],
-                                 [start, up, (*b, z), goal], vertical)]
+    # One slope for every climb and descent: `glide_m` per clearance of height.
+    g_up = min(air.glide_m * abs(z - start[2]) / air.clearance_m, 0.5 * math.dist(a, b)) if start[2] < z else 0.0
+    g_down = min(air.glide_m * abs(z - goal[2]) / air.clearance_m, 0.5 * math.dist(a, b))
+    up, down = (*_toward(a, b, g_up), z), (*_toward(b, a, g_down), z)
+    ways = [[start, up, down, goal]]
+    if centre is not None and math.dist(b, centre) > 1e-6:
+        r = math.dist(b, centre)
+        outside = (b[0] + (b[0] - centre[0]) / r * g, b[1] + (b[1] - centre[1]) / r * g)
+        ways.append([start, (*_toward(a, outside, min(g, 0.5 * math.dist(a, outside))), z), (*outside, z), goal])
+    ways += [[start, (*a, z), down, goal], [start, up, (*b, z), goal], vertical]
+    return [_dedupe(p) for p in ways]
 
 
 def _dedupe(path: list[Point]) -> list[Point]:
@@ -193,7 +203,7 @@ def _others(view: View, drones: Sequence[int], air: Airspace, interaction: bool)
 
 
 def _solo(problem: Problem, view: View, drone: int, goal: Point, not_before: float, air: Airspace,
-          interaction: bool) -> tuple[Trajectory, bool]:
+          interaction: bool, centre: Point2 | None = None) -> tuple[Trajectory, bool]:
     """One drone to `goal`: from where its track has it once it is free (up at the cruise
     altitude right after a drop, say), else from where its track ends, which every leg planned
     since has kept clear of for ever (the start the liveness argument uses)."""
@@ -203,7 +213,7 @@ def _solo(problem: Problem, view: View, drone: int, goal: Point, not_before: flo
     early = None
     if depart < track.end:
         try:
-            early = _time(paths(track.at(depart), goal, air), problem.speed, depart, obstacles, air)
+            early = _time(paths(track.at(depart), goal, air, centre), problem.speed, depart, obstacles, air)
         except PlanningError:
             pass
         else:
@@ -212,7 +222,7 @@ def _solo(problem: Problem, view: View, drone: int, goal: Point, not_before: flo
                 return early
         depart = track.end
     try:
-        late = _time(paths(track.at(depart), goal, air), problem.speed, depart, obstacles, air)
+        late = _time(paths(track.at(depart), goal, air, centre), problem.speed, depart, obstacles, air)
     except PlanningError:
         if early is None:
             raise
@@ -235,7 +245,7 @@ def plan_approach(problem: Problem, solution: Solution, view: View, index: int, 
         view_offsets = view.formations[mission]
     off = view_offsets[group.index(drone)]
     place = (pickup[0] + off[0], pickup[1] + off[1], air.park_m)
-    tr, vertical = _solo(problem, view, drone, place, not_before, air, interaction)
+    tr, vertical = _solo(problem, view, drone, place, not_before, air, interaction, pickup)
     first = leave = tr.end
     dodging = _arrive_early_and_dodge(problem, tr, place, _others(view, (drone,), air, interaction), air)
     if dodging is not None:
