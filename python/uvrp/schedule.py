@@ -1,5 +1,6 @@
 """The mission scheduler: turns a plan into per-drone mission queues and executes them event by
-event against any backend (an ideal clock here, the PyBullet simulation, real Crazyflies).
+event against a backend (`IdealBackend` here: the timeline a simulation is compared with; the
+simulator itself flies the plan's legs through `uvrp.coordination`).
 
 A drone flies to its next pickup; the group waits until all members are there, lifts together
 (`pickup_time`), flies as one to the delivery, drops together (`dropoff_time`) and splits; a drone

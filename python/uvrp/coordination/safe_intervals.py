@@ -23,7 +23,7 @@ import math
 from collections.abc import Sequence
 from dataclasses import dataclass
 
-from .trajectory import TIME_EPS, Point, Trajectory, move_within, near_box, point_within, points_within
+from .trajectory import TIME_EPS, Point, Trajectory, move_within, near_box, points_within
 
 #: Obstacles: another agent's trajectory and the distance to keep from its centre.
 Obstacle = tuple[Trajectory, float]
@@ -57,19 +57,7 @@ def waypoints(path: Sequence[Point], step: float) -> list[Point]:
 def safe_intervals(point: Point, obstacles: Sequence[Obstacle], t0: float) -> list[tuple[float, float]]:
     """The times from `t0` on when standing at `point` keeps every obstacle's clearance; the last
     interval ends at infinity if the point stays clear once every obstacle has stopped."""
-    settled = max([t0, *(o.end for o, _ in obstacles)]) + 1.0
-    unsafe: list[tuple[float, float]] = []
-    for other, clearance in obstacles:
-        unsafe.extend(point_within(point, other, clearance, t0, settled))
-    unsafe.sort()
-    free, at = [], t0
-    for s, e in unsafe:
-        if s > at + TIME_EPS:
-            free.append((at, s))
-        at = max(at, e)
-    if at < settled - TIME_EPS:  # clear when everything holds still: clear for ever
-        free.append((at, math.inf))
-    return free
+    return all_safe_intervals([point], obstacles, t0)[0]
 
 
 def all_safe_intervals(points: Sequence[Point], obstacles: Sequence[Obstacle],

@@ -5,7 +5,7 @@ and after the last.
 This is what agents publish and plan around, so the separation of two of them is computed
 exactly: between breakpoints both move at constant velocity, so their distance is the norm of a
 linear function of time, and its minimum and the moments it crosses a clearance are roots of a
-quadratic. `point_within` does the same for a fixed point against every piece at once (numpy),
+quadratic. `points_within` does the same for fixed points against every piece at once (numpy),
 which is what safe intervals need.
 """
 
@@ -301,47 +301,10 @@ def times_within(a: Trajectory, b: Trajectory, clearance: float, t0: float, t1: 
     return merge(found)
 
 
-def point_within(point: Point, b: Trajectory, clearance: float, t0: float, t1: float) -> list[tuple[float, float]]:
-    """`times_within` for an agent standing at `point`, against every piece of `b` at once."""
-    ts, ps = b.arrays()
-    q = np.asarray(point, dtype=float)
-    c2 = clearance * clearance
-    found: list[tuple[float, float]] = []
-    if ts[0] > t0 and float(((ps[0] - q) ** 2).sum()) < c2:  # before b starts
-        found.append((t0, min(float(ts[0]), t1)))
-    if ts[-1] < t1 and float(((ps[-1] - q) ** 2).sum()) < c2:  # after b ends, for ever
-        found.append((max(float(ts[-1]), t0), t1))
-    if len(ts) > 1:
-        lo_i = max(int(np.searchsorted(ts, t0, side="right")) - 1, 0)
-        hi_i = min(int(np.searchsorted(ts, t1, side="left")), len(ts) - 1)
-        if hi_i > lo_i:
-            s, e = ts[lo_i:hi_i], ts[lo_i + 1:hi_i + 1]
-            p0, p1 = ps[lo_i:hi_i], ps[lo_i + 1:hi_i + 1]
-            dur = e - s
-            moving = dur > TIME_EPS
-            w = np.where(moving[:, None], (p1 - p0) / np.where(moving, dur, 1.0)[:, None], 0.0)
-            d = p0 - q
-            w2 = (w * w).sum(axis=1)
-            hb = (d * w).sum(axis=1)
-            d2 = (d * d).sum(axis=1)
-            disc = hb * hb - w2 * (d2 - c2)
-            safe_w2 = np.where(w2 > 0, w2, 1.0)
-            root = np.sqrt(np.maximum(disc, 0.0))
-            lo = np.where(w2 > 0, (-hb - root) / safe_w2, 0.0)
-            hi = np.where(w2 > 0, (-hb + root) / safe_w2, dur)
-            hit = np.where(w2 > 0, disc > 0, d2 < c2)
-            lo, hi = np.maximum(lo, 0.0), np.minimum(hi, dur)
-            keep = hit & (lo < hi)
-            for a_, b_ in zip((s + lo)[keep], (s + hi)[keep]):
-                a_, b_ = max(float(a_), t0), min(float(b_), t1)
-                if a_ < b_:
-                    found.append((a_, b_))
-    return merge(found)
-
-
 def points_within(points: Sequence[Point], b: Trajectory, clearance: float, t0: float,
                   t1: float) -> list[list[tuple[float, float]]]:
-    """`point_within` for many points at once (one numpy pass over points x pieces)."""
+    """`times_within` for agents standing at each of `points`, against every piece of `b` at
+    once (one numpy pass over points x pieces)."""
     ts, ps = b.arrays()
     q = np.asarray(points, dtype=float)  # (W, D)
     c2 = clearance * clearance
