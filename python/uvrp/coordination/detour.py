@@ -14,6 +14,7 @@ from __future__ import annotations
 import atexit
 import os
 import sys
+import time
 from collections.abc import Sequence
 
 import numpy as np
@@ -28,6 +29,8 @@ CHECKS = 3000
 SAMPLE_S = 0.1
 #: How far (m) beyond the straight way's box the planner may go.
 ROOM_M = 1.0
+#: Wall-clock guard of one detour (s).
+WALL_CAP_S = 1.0
 
 _ompl = None
 
@@ -69,12 +72,35 @@ def blockers(obstacles: Sequence[tuple[Trajectory, float]], t0: float, t1: float
     return np.concatenate(out) if out else np.zeros((0, 2))
 
 
+#: Cell of the occupancy grid OMPL's states are checked against (the discs are grown by one
+#: cell, so the grid never calls a state free that is not).
+CELL_M = 0.025
+
+
+def _occupancy(points: np.ndarray, clearance: float, low: list[float], high: list[float]):
+    """A boolean grid over [low, high]: True where a cell's centre may be within `clearance`
+    of one of `points`."""
+    x0, y0 = low
+    nx, ny = int((high[0] - x0) / CELL_M) + 1, int((high[1] - y0) / CELL_M) + 1
+    grid = np.zeros((nx, ny), dtype=bool)
+    k = int(np.ceil(clearance / CELL_M)) + 1
+    di, dj = np.mgrid[-k:k + 1, -k:k + 1]
+    disc = (np.hypot(di, dj) * CELL_M) <= clearance + CELL_M
+    for x, y in points:
+        ci, cj = int((x - x0) / CELL_M), int((y - y0) / CELL_M)
+        a0, b0, a1, b1 = max(ci - k, 0), max(cj - k, 0), min(ci + k + 1, nx), min(cj + k + 1, ny)
+        if a0 < a1 and b0 < b1:
+            grid[a0:a1, b0:b1] |= disc[a0 - ci + k:a1 - ci + k, b0 - cj + k:b1 - cj + k]
+    return grid, x0, y0
+
+
 def detour(start: Point2, goal: Point2, around: np.ndarray, clearance: float) -> list[Point2] | None:
     """A way in the plane from `start` to `goal` keeping `clearance` from every point of
     `around` (except near both ends, which the caller times exactly), or None."""
     ob, og, _ = _load()
-    keep = around[(np.hypot(*(around - np.asarray(start)).T) > clearance)
-                  & (np.hypot(*(around - np.asarray(goal)).T) > clearance)] if len(around) else around
+    near = clearance + 3 * CELL_M  # the grid grows discs by a cell: keep both ends free in it
+    keep = around[(np.hypot(*(around - np.asarray(start)).T) > near)
+                  & (np.hypot(*(around - np.asarray(goal)).T) > near)] if len(around) else around
     if not len(keep):
         return None
     space = ob.RealVectorStateSpace(2)
@@ -85,13 +111,15 @@ def detour(start: Point2, goal: Point2, around: np.ndarray, clearance: float) ->
         bounds.setHigh(d, hi)
     space.setBounds(bounds)
     ss = og.SimpleSetup(space)
-    c2 = clearance * clearance
+    blocked, x0, y0 = _occupancy(keep, clearance, [bounds.low[d] for d in range(2)],
+                                 [bounds.high[d] for d in range(2)])
+    nx, ny = blocked.shape
     checks = [0]
 
     def valid(state) -> bool:
         checks[0] += 1
-        d = keep - (state[0], state[1])
-        return bool(((d * d).sum(axis=1) >= c2).all())
+        i, j = int((state[0] - x0) / CELL_M), int((state[1] - y0) / CELL_M)
+        return not (0 <= i < nx and 0 <= j < ny and blocked[i, j])
 
     ss.setStateValidityChecker(valid)
     si = ss.getSpaceInformation()
@@ -101,10 +129,14 @@ def detour(start: Point2, goal: Point2, around: np.ndarray, clearance: float) ->
     g[0], g[1] = goal
     ss.setStartAndGoalStates(s, g)
     ss.setPlanner(og.RRTConnect(si))
-    if not ss.solve(ob.PlannerTerminationCondition(lambda: checks[0] >= CHECKS)) or not ss.haveExactSolutionPath():
+    # Bounded by state checks (reproducible); the wall-clock cap only guards against a planner
+    # that stops checking states (it never has been reached in the benchmarks).
+    cap = time.perf_counter() + WALL_CAP_S
+    if not ss.solve(ob.PlannerTerminationCondition(lambda: checks[0] >= CHECKS or time.perf_counter() > cap)) \
+            or not ss.haveExactSolutionPath():
         return None
     limit = checks[0] + CHECKS // 2
-    ss.simplifySolution(ob.PlannerTerminationCondition(lambda: checks[0] >= limit))
+    ss.simplifySolution(ob.PlannerTerminationCondition(lambda: checks[0] >= limit or time.perf_counter() > cap))
     path = ss.getSolutionPath()
     points = [(path.getState(j)[0], path.getState(j)[1]) for j in range(path.getStateCount())]
     points[0], points[-1] = start, goal
