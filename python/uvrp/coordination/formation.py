@@ -88,7 +88,7 @@ def _hungarian(cost: list[list[float]]) -> tuple[int, ...]:
 #: Formation search: rotations tried per radius, radius step, and how far beyond the smallest
 #: radius the search goes before it gives up (it never needs to on instances that meet the
 #: conditions of `safety`; the argument there says why a radius that works exists).
-TURNS = 12
+TURNS = 24
 RADIUS_STEP_M = 0.05
 MAX_EXTRA_RADIUS_M = 5.0
 
