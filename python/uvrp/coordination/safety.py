@@ -1,7 +1,7 @@
 """Why the coordination never collides and never jams, and the conditions it needs.
 
 The scheme (`agent`, `legs`, `leg_planner`): prioritised planning in space-time, one leg at a
-time in the priority order of `legs` (the shared plan's own mission order), each leg planned by
+time in the priority order of `legs` (by the missions' predicted start times), each leg planned by
 the agent that flies it once it has received every higher leg's trajectory over the bus.
 
 The airspace has three levels (`Airspace`): drones *fly* at the cruise altitude, *wait* (for the
@@ -30,7 +30,7 @@ clear of for ever), climb vertically, fly straight at the cruise altitude, desce
 It is conflict-free because the columns at both ends are clear of where everyone stands:
 - a drone stands on the ground only at its depot, and depots are `clearance_m` apart
   (condition 1);
-- a drone parks only at a formation place, which `formation.choose_formation` picks at least
+- a drone parks only at a formation place, which `placement.choose_formation` picks at least
   `clearance_m` (in the plane) from every depot, from where every other drone stands when the
   group's first leg is planned (at the pickup), and from where every drone outside the group
   stands at the delivery. Only the group's own approaches are planned between the choice and
