@@ -2,6 +2,7 @@ import math
 import os
 import signal
 import threading
+import time
 
 import pytest
 from hypothesis import given, settings
@@ -189,15 +190,29 @@ def test_exact_callback_errors_propagate_and_stop_cp_sat():
     assert not _running_cp_sat_threads()
 
 
+def _interrupt_once_cp_sat_runs(deadline_s: float = 60.0) -> threading.Thread:
+    """Sends this process SIGINT as soon as CP-SAT's worker thread is running (not on a timer: a
+    loaded machine may still be importing OR-Tools after a fixed delay)."""
+    def watch() -> None:
+        end = time.monotonic() + deadline_s
+        while time.monotonic() < end:
+            if _running_cp_sat_threads():
+                time.sleep(0.2)  # well inside the search
+                os.kill(os.getpid(), signal.SIGINT)
+                return
+            time.sleep(0.01)
+
+    thread = threading.Thread(target=watch, daemon=True)
+    thread.start()
+    return thread
+
+
 def test_ctrl_c_without_callback_propagates_and_stops_cp_sat():
     p = generate("paper", drones=4, missions=12, seed=0)
-    timer = threading.Timer(1.0, os.kill, (os.getpid(), signal.SIGINT))
-    timer.start()
-    try:
-        with pytest.raises(KeyboardInterrupt):
-            solve(p, "exact", seed=0, time_limit=120.0)
-    finally:
-        timer.cancel()
+    watcher = _interrupt_once_cp_sat_runs()
+    with pytest.raises(KeyboardInterrupt):
+        solve(p, "exact", seed=0, time_limit=120.0)
+    watcher.join()
     assert not _running_cp_sat_threads()
 
 
