@@ -2,7 +2,6 @@ import math
 import os
 import signal
 import threading
-import time
 
 import pytest
 from hypothesis import given, settings
@@ -190,30 +189,41 @@ def test_exact_callback_errors_propagate_and_stop_cp_sat():
     assert not _running_cp_sat_threads()
 
 
-def _interrupt_once_cp_sat_runs(deadline_s: float = 60.0) -> threading.Thread:
-    """Sends this process SIGINT as soon as CP-SAT's worker thread is running (not on a timer: a
-    loaded machine may still be importing OR-Tools after a fixed delay)."""
-    def watch() -> None:
-        end = time.monotonic() + deadline_s
-        while time.monotonic() < end:
-            if _running_cp_sat_threads():
-                time.sleep(0.2)  # well inside the search
-                os.kill(os.getpid(), signal.SIGINT)
-                return
-            time.sleep(0.01)
+_CTRL_C_SCRIPT = """
+import os, signal, sys, threading, time
+from uvrp import generate, solve
 
-    thread = threading.Thread(target=watch, daemon=True)
-    thread.start()
-    return thread
+def cp_sat_running():
+    return [t for t in threading.enumerate() if t.name == "uvrp-exact-cpsat" and t.is_alive()]
+
+def watch():
+    end = time.monotonic() + 60
+    while time.monotonic() < end:
+        if cp_sat_running():
+            time.sleep(0.2)
+            os.kill(os.getpid(), signal.SIGINT)
+            return
+        time.sleep(0.01)
+
+p = generate("paper", drones=4, missions=12, seed=0)
+threading.Thread(target=watch, daemon=True).start()
+try:
+    solve(p, "exact", seed=0, time_limit=120.0)
+    print("returned")
+except KeyboardInterrupt:
+    print("interrupted", "cp-sat still running" if cp_sat_running() else "cp-sat stopped")
+"""
 
 
 def test_ctrl_c_without_callback_propagates_and_stops_cp_sat():
-    p = generate("paper", drones=4, missions=12, seed=0)
-    watcher = _interrupt_once_cp_sat_runs()
-    with pytest.raises(KeyboardInterrupt):
-        solve(p, "exact", seed=0, time_limit=120.0)
-    watcher.join()
-    assert not _running_cp_sat_threads()
+    # In a fresh process, interrupted once CP-SAT's thread runs (not on a timer: a loaded
+    # machine may still be importing OR-Tools after a fixed delay), so that nothing an earlier
+    # test did to this process's signal handling can matter.
+    import subprocess
+    import sys
+
+    out = subprocess.run([sys.executable, "-c", _CTRL_C_SCRIPT], capture_output=True, text=True, timeout=300)
+    assert out.stdout.strip().splitlines()[-1] == "interrupted cp-sat stopped", out.stdout + out.stderr
 
 
 def test_ctrl_c_handled_by_the_callback_returns_the_best_plan():
