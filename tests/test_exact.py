@@ -193,6 +193,10 @@ _CTRL_C_SCRIPT = """
 import os, signal, sys, threading, time
 from uvrp import generate, solve
 
+# A process started in the background by a non-interactive shell ignores SIGINT, and Python
+# then installs no KeyboardInterrupt handler: install it, as an interactive start would have.
+signal.signal(signal.SIGINT, signal.default_int_handler)
+
 def cp_sat_running():
     return [t for t in threading.enumerate() if t.name == "uvrp-exact-cpsat" and t.is_alive()]
 
@@ -216,9 +220,8 @@ except KeyboardInterrupt:
 
 
 def test_ctrl_c_without_callback_propagates_and_stops_cp_sat():
-    # In a fresh process, interrupted once CP-SAT's thread runs (not on a timer: a loaded
-    # machine may still be importing OR-Tools after a fixed delay), so that nothing an earlier
-    # test did to this process's signal handling can matter.
+    # In a fresh process with Python's own SIGINT handler, interrupted once CP-SAT's thread runs
+    # (not on a timer: a loaded machine may still be importing OR-Tools after a fixed delay).
     import subprocess
     import sys
 
