@@ -107,10 +107,12 @@ def main() -> None:
     ap.add_argument("--instances", type=int, default=25)
     ap.add_argument("--families", nargs="+", default=list(FAMILIES), choices=list(FAMILIES))
     ap.add_argument("--workers", type=int, default=2)
+    ap.add_argument("--first-seed", type=int, default=FIRST_SEED,
+                    help="tune on other seeds (500...), report on the held-out default")
     a = ap.parse_args()
-    jobs = [(name, FIRST_SEED + k) for name in a.families for k in range(a.instances)]
+    jobs = [(name, a.first_seed + k) for name in a.families for k in range(a.instances)]
     rows = ProcessRunner(a.workers).map(fly, jobs, None)
-    print(f"{a.instances} instances per family (seeds {FIRST_SEED}...), one plan and one flight each; time and "
+    print(f"{a.instances} instances per family (seeds {a.first_seed}...), one plan and one flight each; time and "
           "distance errors over the runs that finished. Jams per agent (`uvrp.sim.jams`): fatal (open at the end), "
           "cleared (count and time lost), livelocks (jams flown through). x real time over two worker processes "
           "on two cores (see bench_sim.py for one idle core).")

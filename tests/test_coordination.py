@@ -172,6 +172,38 @@ def test_the_hungarian_method_assigns_places_as_cheaply_as_trying_every_order(po
     assert assign_places(positions, places)[0] == pytest.approx(brute)
 
 
+@settings(max_examples=60, deadline=None)
+@given(members=st.lists(st.tuples(st.floats(-0.4, 0.4), st.floats(-0.4, 0.4)), min_size=2, max_size=4))
+def test_a_members_place_is_clear_of_where_every_later_member_stands(members):
+    # The liveness argument (coordination.safety): approaches are planned in member order, so
+    # member m's place must keep the clearance from the stands of members m+1, m+2, ... only.
+    from uvrp.coordination.formation import formation_candidates
+
+    clearance = 0.17
+    first = next(formation_candidates((0.0, 0.0), (2.0, 0.0), members, [], [], spacing=clearance, clearance=clearance))
+    for offsets in first:
+        for m, place in enumerate(offsets):
+            assert all(math.dist(place, later) >= clearance - 1e-12 for later in members[m + 1:])
+        gaps = [math.dist(p, q) for j, p in enumerate(offsets) for q in offsets[j + 1:]]
+        assert min(gaps) >= clearance - 1e-9
+
+
+def test_a_group_next_to_its_last_delivery_keeps_its_smallest_formation():
+    # Three members stand around their last delivery, 0.2 m from the next pickup: under "every
+    # place clear of every member" the formation had to grow to 0.3 m; the last member's place
+    # may now lie near the others' stands, and the smallest radius has candidates.
+    from uvrp.coordination.formation import formation_candidates
+
+    clearance = 0.17
+    r = formation_radius(3, clearance)
+    members = formation_places((0.0, 0.0), 3, r, 0.4)
+    radius = lambda offsets: math.dist(offsets[0], (0.0, 0.0))  # noqa: E731
+    first = next(formation_candidates((0.2, 0.0), (2.0, 0.0), members, [], [],
+                                      spacing=clearance, clearance=clearance))
+    assert radius(first[0]) == pytest.approx(r)
+    old = next(formation_candidates((0.2, 0.0), (2.0, 0.0), members, members, [], spacing=clearance,
+                                    clearance=clearance))
+    assert radius(old[0]) == pytest.approx(r + 0.2)
 # ---- legs and their priority
 
 

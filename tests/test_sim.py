@@ -99,21 +99,21 @@ def test_service_times_are_flown_and_every_payload_arrives():
 
 
 def test_a_lone_drone_flies_the_straight_way_with_shallow_climbs():
-    # Depot -> pickup -> delivery -> depot along a line. Climbs and descents are straight slopes
-    # of one clearance of height per metre, over at most half a leg: 0.45 m up from the ground to
-    # the cruise altitude, one clearance between it and the parking altitude, where the drone
-    # waits at the pickup. It drops at the cruise altitude and flies home from there at once. The
-    # first leg starts once it is planned and committed.
+    # Depot -> pickup -> delivery -> depot along a line. Legs no longer than two glides (2 m)
+    # fly the straight line between their ends: off the ground straight up to the parking
+    # altitude at the pickup, where the drone would wait, and the 1 m carry level at it, dropping
+    # there. The 3 m way home climbs to the cruise altitude and descends onto the depot in
+    # straight slopes of one clearance of height per metre, at most half the leg each. The first
+    # leg starts once it is planned and committed.
     from uvrp import Solution
 
     p = Problem(drones=(Drone((0.5, 1.0)),), missions=(Mission((2.5, 1.0), (3.5, 1.0), 1.0),), speed=0.5)
     cfg = SimConfig()
     r = simulate(p, Solution((0,), ((0,),)), cfg, seed=0).report
     up, park = 0.45, cfg.safety_m + cfg.margin_m
-    out = math.hypot(1.0, up) + math.hypot(1.0, park)  # depot to pickup, 2 m
-    carry = math.hypot(0.5, park) + 0.5  # 1 m
-    home = 1.5 + math.hypot(1.5, up)  # 3 m: the descent onto the depot over its last half
-    assert r.predicted_distance_m == pytest.approx(6.0)
+    out = math.hypot(2.0, up - park)  # depot to pickup, 2 m
+    carry = 1.0
+    home = math.hypot(1.0, park) + (3.0 - 1.0 - 1.5) + math.hypot(1.5, up)  # 3 m
     # The world moves each drone to its trajectory's point one control step ahead, cutting
     # corners: at most one step (12.5 mm at 0.5 m/s) each way at the turn-about over the delivery.
     assert r.actual_distance_m == pytest.approx(out + carry + home, abs=2 * 0.5 * cfg.dt)

@@ -97,11 +97,14 @@ def formation_candidates(pickup: Point, delivery: Point, members: Sequence[Point
                          delivery_statics: Sequence[Point], spacing: float, clearance: float,
                          minimum: float = 0.0) -> Iterator[list[tuple[Point, ...]]]:
     """Formations by growing radius, each radius a list of candidates: offsets from the payload,
-    one per member (in the order of `members`, where they are now, given places by the cheapest
-    assignment), such that every place at the pickup is `clearance` from each of `statics` (in
-    the plane) and every place at the delivery from each of `delivery_statics`; places `spacing`
-    apart. Radii with no candidate are skipped; the search ends `MAX_EXTRA_RADIUS_M` beyond the
-    smallest radius."""
+    one per member (in the order of `members`, where they stand now, which is the order their
+    approaches are planned in), such that every place at the pickup is `clearance` from each of
+    `statics` and every place at the delivery from each of `delivery_statics` (in the plane);
+    places `spacing` apart; and each member's place `clearance` from where every later member
+    stands (an earlier member has left its stand when a later one's approach is planned, so only
+    later ones still stand there). Members get places by the cheapest assignment that allows.
+    Radii with no candidate are skipped; the search ends `MAX_EXTRA_RADIUS_M` beyond the smallest
+    radius."""
     c = len(members)
     shift = (delivery[0] - pickup[0], delivery[1] - pickup[1])
     r = formation_radius(c, spacing, minimum)
@@ -113,11 +116,33 @@ def formation_candidates(pickup: Point, delivery: Point, members: Sequence[Point
             if not (_clear(places, statics, clearance)
                     and _clear([(x + shift[0], y + shift[1]) for x, y in places], delivery_statics, clearance)):
                 continue
-            _, order = assign_places(members, places)
-            found.append(tuple((places[order[m]][0] - pickup[0], places[order[m]][1] - pickup[1]) for m in range(c)))
+            order = _assignment(members, places, clearance)
+            if order is not None:
+                found.append(tuple((places[order[m]][0] - pickup[0], places[order[m]][1] - pickup[1])
+                                   for m in range(c)))
         if found:
             yield found
         r = max(r + RADIUS_STEP_M, RADIUS_STEP_M)
+
+
+def _assignment(members: Sequence[Point], places: Sequence[Point], clearance: float) -> tuple[int, ...] | None:
+    """The cheapest assignment in which member `m`'s place is `clearance` from every later
+    member's stand; None if there is none (groups above `BRUTE_FORCE_UP_TO`: only when the
+    cheapest one allows it or every place is clear of every member)."""
+    c = len(members)
+
+    def allowed(order: Sequence[int]) -> bool:
+        return all(math.dist(places[order[m]], members[later]) >= clearance
+                   for m in range(c) for later in range(m + 1, c))
+
+    _, order = assign_places(members, places)
+    if allowed(order):
+        return order
+    if c <= BRUTE_FORCE_UP_TO:
+        cost = [[math.dist(p, q) for q in places] for p in members]
+        feasible = [o for o in itertools.permutations(range(c)) if allowed(o)]
+        return min(feasible, key=lambda o: sum(cost[m][o[m]] for m in range(c))) if feasible else None
+    return order if _clear(places, members, clearance) else None
 
 
 def _clear(places: Sequence[Point], statics: Sequence[Point], clearance: float) -> bool:

@@ -17,7 +17,7 @@ from .safe_intervals import Obstacle, all_safe_intervals, clear_of, time_path
 from .safety import Airspace
 from .trajectory import Point, Trajectory
 from .view import Plan, PlanningError, View, others
-from .ways import GOOD_ENOUGH_S, dedupe, length, paths, timed, toward, xy
+from .ways import DIRECT_GAIN_M, GOOD_ENOUGH_S, dedupe, length, paths, timed, toward, xy
 
 __all__ = ["Plan", "PlanningError", "View", "plan_approach", "plan_carry", "plan_return"]
 
@@ -84,8 +84,8 @@ def _arrive_early_and_dodge(problem: Problem, tr: Trajectory, place: Point, obst
                             air: Airspace) -> tuple[Trajectory, float, float] | None:
     """`tr` arrives once `place` stays clear for good. If it could be there earlier but someone
     passes near it in between, arrive early and step one clearance down while they pass
-    (nothing flies that low but depot climbs and descents, and places keep a clearance from
-    depots): the group may well lift before. (trajectory, first arrival, when it leaves) or None."""
+    (checked like every move; only climbs, descents and short straight legs pass that low, and
+    places keep a clearance from depots): the group may well lift before. (trajectory, first arrival, when it leaves) or None."""
     start, depart = tr.points[0], tr.start
     ways = paths(start, place, air)
     if tr.end < depart + length(ways[0]) / problem.speed + DODGE_GAIN_S:
@@ -102,8 +102,7 @@ def _arrive_early_and_dodge(problem: Problem, tr: Trajectory, place: Point, obst
     if not free or free[0][0] > first + 1e-9 or not math.isinf(free[-1][1]):
         return None
     until, settled = free[0][1], free[-1][0]
-    # One clearance below the place (or the ground): below every place, and only depot climbs and
-    # descents pass there.
+    # One clearance below the place (or the ground): below every place.
     ground = (place[0], place[1], max(air.ground_m, place[2] - air.clearance_m))
     down = (place[2] - ground[2]) / problem.speed
     for shift in (0.05, 0.2, 0.5, 1.0):
@@ -143,16 +142,31 @@ def _plan_carry_from(problem: Problem, group: tuple[int, ...], ms, offsets, view
     obstacles: list[Obstacle] = []
     for tr, clearance in others(view, group, air, interaction):
         obstacles.extend((tr.shifted((-ox, -oy, 0.0)), clearance) for ox, oy in offsets)
-    tr, vertical = _carry_dropping_aloft(problem, ms, centre, depart, obstacles, air)
-    if tr is None:  # the way the liveness argument uses: down to the parking altitude, drop there
-        tr, vertical = timed(paths(centre, (*ms.delivery, air.park_m), air), problem.speed, depart, obstacles, air,
-                             first_move=depart + problem.pickup_time)
-        drop_end = tr.end + problem.dropoff_time
+    aloft, vertical = _carry_dropping_aloft(problem, ms, centre, depart, obstacles, air)
+    low = None
+    if aloft is None or _short(centre, ms.delivery, air):
+        # Dropping at the parking altitude: the way the liveness argument uses, and, for a short
+        # carry, the straight way low (`ways.paths`) that need not climb to the cruise at all.
+        try:
+            low = timed(paths(centre, (*ms.delivery, air.park_m), air), problem.speed, depart, obstacles, air,
+                        first_move=depart + problem.pickup_time)
+        except PlanningError:
+            if aloft is None:
+                raise
+    if low is not None and (aloft is None or low[0].end + problem.dropoff_time < aloft[1] - 1e-9):
+        (tr, vertical), drop_end = low, low[0].end + problem.dropoff_time
     else:
-        tr, drop_end = tr
+        tr, drop_end = aloft
     moves = tuple((k, tr.shifted((ox, oy, 0.0))) for k, (ox, oy) in zip(group, offsets))
     return Plan(index, moves, tuple((k, drop_end) for k in group), None, None,
                 ((depart, "pickup", mission, group), (drop_end, "drop", mission, group)), vertical)
+
+
+def _short(pickup: Point, delivery: Point2, air: Airspace) -> bool:
+    """Whether a carry is short (no longer than two glides) and flying it low saves `DIRECT_GAIN_M`
+    on its climb to the cruise altitude."""
+    g = min(air.glide_m, 0.5 * math.dist(xy(pickup), delivery))
+    return math.dist(xy(pickup), delivery) <= 2 * air.glide_m and math.hypot(g, air.cruise_m - pickup[2]) - g >= DIRECT_GAIN_M
 
 
 def _carry_dropping_aloft(problem: Problem, ms, centre: Point, depart: float, obstacles: list[Obstacle],

@@ -49,7 +49,7 @@ def choose_formation(problem: Problem, solution: Solution, view: View, mission: 
 
     best: tuple[float, tuple[Point2, ...]] | None = None
     for extra, candidates in enumerate(formation_candidates(
-            ms.pickup, ms.delivery, [stands[k] for k in group], stands + depots, outside + depots,
+            ms.pickup, ms.delivery, [stands[k] for k in group], outside + depots, outside + depots,
             spacing=air.clearance_m + PLACE_SLACK_M, clearance=air.clearance_m + PLACE_SLACK_M,
             minimum=air.formation_m if len(group) > 1 else 0.0)):
         waits = False

@@ -31,17 +31,21 @@ It is conflict-free because the columns at both ends are clear of where everyone
 - a drone stands on the ground only at its depot, and depots are `clearance_m` apart
   (condition 1);
 - a drone parks only at a formation place, which `placement.choose_formation` picks at least
-  `clearance_m` (in the plane) from every depot, from where every other drone stands when the
-  group's first leg is planned (at the pickup), and from where every drone outside the group
-  stands at the delivery. Only the group's own approaches are planned between the choice and
-  the carry, so those positions do not change in between; a radius large enough always leaves
-  room, since finitely many discs block a vanishing share of a growing circle;
+  `clearance_m` (in the plane) from every depot; at the pickup from where every drone outside
+  the group stands when the group's first leg is planned, and each member's place from where
+  every later member stands (the members' approaches are planned in member order: when one is
+  planned, the earlier members' trajectories end at their places, the later ones still stand
+  where they were); at the delivery from where every drone outside the group stands. Only the
+  group's own approaches are planned between the choice and the carry, so those positions do
+  not change in between; a radius large enough always leaves room, since finitely many discs
+  block a vanishing share of a growing circle;
 - the places of one group are `clearance_m` apart.
 Safe-interval timing (`safe_intervals.time_path`) finds this trajectory when nothing better
 exists: it tries each move at the moment everything has stopped.
 
 Everything else the planner does to save time keeps that trajectory as its fallback, so the
-argument stands: shallow climbs and descents before vertical ones; sidesteps, a cruise one
+argument stands: a short leg (no longer than two glides) flown along the straight line between
+its ends, below the cruise altitude; shallow climbs and descents before vertical ones; sidesteps, a cruise one
 clearance higher and OMPL's way around the drones in the way (`detour`) when the straight way is
 held up; a carry that drops at the cruise altitude and parks as its tail (else it descends and
 drops at the parking altitude); a drone's next leg leaving from where it is when it is free

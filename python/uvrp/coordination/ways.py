@@ -1,5 +1,6 @@
-"""The ways a leg may take from one point to another through the cruise altitude, and their
-timing around the others: the straight way with shallow or vertical climbs and descents first;
+"""The ways a leg may take from one point to another, and their timing around the others: a short
+leg straight from end to end first, then through the cruise altitude with shallow or vertical
+climbs and descents;
 for a leg that is held up, sidesteps, a higher cruise and OMPL's way round (`detour`)."""
 
 from __future__ import annotations
@@ -30,8 +31,9 @@ def toward(a: Point2, b: Point2, d: float) -> Point2:
 
 
 def paths(start: Point, goal: Point, air: Airspace, centre: Point2 | None = None) -> list[list[Point]]:
-    """The straight way from `start` to `goal` through the cruise altitude: with a shallow climb
-    and descent first (one slope: `glide_m` per clearance of height, at most half the way);
+    """The ways from `start` to `goal`: for a short leg, the straight line between them
+    (`_direct_first`); then through the cruise altitude, with a shallow climb and descent (one
+    slope: `glide_m` per clearance of height, at most half the way);
     then, for a place of a formation around `centre`, descending onto it from
     outside the formation (over none of the other places); then each end vertical in turn, last
     both vertical (the way the liveness argument uses)."""
@@ -40,7 +42,7 @@ def paths(start: Point, goal: Point, air: Airspace, centre: Point2 | None = None
     g = min(air.glide_m, 0.5 * math.dist(a, b))
     vertical = [start, (*a, z), (*b, z), goal]
     if g <= air.step_m:
-        return [dedupe(vertical)]
+        return _direct_first(start, goal, [dedupe(vertical)], air)
     # One slope for every climb and descent: `glide_m` per clearance of height.
     g_up = min(air.glide_m * abs(z - start[2]) / air.clearance_m, 0.5 * math.dist(a, b)) if start[2] < z else 0.0
     g_down = min(air.glide_m * abs(z - goal[2]) / air.clearance_m, 0.5 * math.dist(a, b))
@@ -51,7 +53,23 @@ def paths(start: Point, goal: Point, air: Airspace, centre: Point2 | None = None
         outside = (b[0] + (b[0] - centre[0]) / r * g, b[1] + (b[1] - centre[1]) / r * g)
         ways.append([start, (*toward(a, outside, min(g, 0.5 * math.dist(a, outside))), z), (*outside, z), goal])
     ways += [[start, (*a, z), down, goal], [start, up, (*b, z), goal], vertical]
-    return [dedupe(p) for p in ways]
+    return _direct_first(start, goal, [dedupe(p) for p in ways], air)
+
+
+#: A short leg (no longer than two glides) also tries the straight line from its start to its
+#: goal, below the cruise altitude, first when that is at least this much shorter than its way
+#: through the cruise.
+DIRECT_GAIN_M = 0.01
+
+
+def _direct_first(start: Point, goal: Point, ways: list[list[Point]], air: Airspace) -> list[list[Point]]:
+    """`ways`, led by the straight line from `start` to `goal` when it saves `DIRECT_GAIN_M` on
+    the first of them: a short leg (a carry to a nearby delivery, an approach to a nearby pickup,
+    a first leg off the ground) then need not climb to the cruise altitude and come back."""
+    short = math.dist(xy(start), xy(goal)) <= 2 * air.glide_m
+    if short and math.dist(start, goal) > 1e-12 and length(ways[0]) - math.dist(start, goal) >= DIRECT_GAIN_M:
+        return [[start, goal], *ways]
+    return ways
 
 
 def dedupe(path: list[Point]) -> list[Point]:
