@@ -89,13 +89,13 @@ DETOUR_AFTER_S = 0.3
 def timed(candidates: list[list[Point]], speed: float, depart: float, obstacles: list[Obstacle], air: Airspace,
           first_move: float | None = None, dwell: float = math.inf) -> tuple[Trajectory, bool]:
     """The earliest arrival among the candidate ways (the first one if it is hardly delayed);
-    True if it is not the first."""
+    True if it climbs or descends vertically at an end (the liveness argument's way, or half of it)."""
     start = depart if first_move is None else max(depart, first_move)
     best: tuple[Trajectory, bool] | None = None
     for j, path in enumerate(candidates):
         tr = time_path(path, speed, depart, obstacles, step=air.step_m, first_move=first_move, dwell=dwell)
         if tr is not None and (best is None or tr.end < best[0].end - 1e-9):
-            best = (tr, j > 0)
+            best = (tr, vertical_end(path))
         if j == 0 and tr is not None and tr.end <= start + length(path) / speed + GOOD_ENOUGH_S:
             break
     if best is None:
@@ -105,7 +105,7 @@ def timed(candidates: list[list[Point]], speed: float, depart: float, obstacles:
         for path in _other_ways(way, obstacles, depart, best[0].end, air):
             tr = time_path(path, speed, depart, obstacles, step=air.step_m, first_move=first_move, dwell=dwell)
             if tr is not None and tr.end < best[0].end - 1e-9:
-                best = (tr, best[1])
+                best = (tr, vertical_end(path))
     return best
 
 
@@ -152,6 +152,14 @@ def _glide_along(start: Point, plane: list[Point2], goal: Point, air: Airspace) 
             out.append((*q, z))
     out.append(goal)
     return dedupe(out)
+
+
+def vertical_end(path: Sequence[Point]) -> bool:
+    """Whether the way climbs straight up from its start or descends straight onto its goal."""
+    if len(path) < 3:
+        return False
+    return (math.dist(xy(path[0]), xy(path[1])) < 1e-12 < abs(path[1][2] - path[0][2])
+            or math.dist(xy(path[-1]), xy(path[-2])) < 1e-12 < abs(path[-1][2] - path[-2][2]))
 
 
 def length(path: Sequence[Point]) -> float:
