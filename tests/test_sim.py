@@ -110,7 +110,7 @@ def test_a_lone_drone_flies_the_straight_way_with_shallow_climbs():
     p = Problem(drones=(Drone((0.5, 1.0)),), missions=(Mission((2.5, 1.0), (3.5, 1.0), 1.0),), speed=0.5)
     cfg = SimConfig()
     r = simulate(p, Solution((0,), ((0,),)), cfg, seed=0).report
-    up, park = 0.45, cfg.safety_m + cfg.margin_m
+    up, park = 0.45, cfg.safety_m + cfg.margin
     out = math.hypot(2.0, up - park)  # depot to pickup, 2 m
     carry = 1.0
     home = math.hypot(1.0, park) + (3.0 - 1.0 - 1.5) + math.hypot(1.5, up)  # 3 m
@@ -144,7 +144,7 @@ def test_every_plan_flies_safely_to_the_end(name, make):
     r = simulate(p, plan.solution, cfg, seed=0).report
     assert not r.deadlock, r.deadlock_reason
     assert r.collisions == 0 and r.delivered == p.num_missions and r.jams_fatal == 0
-    assert r.min_separation_m >= cfg.safety_m + cfg.margin_m - 1e-6
+    assert r.min_separation_m >= cfg.safety_m + cfg.margin - 1e-6
     assert r.late_plans == 0
 
 
@@ -155,7 +155,7 @@ def test_delayed_and_dropped_messages_slow_planning_but_never_make_it_unsafe():
     r = simulate(p, plan.solution, slow, seed=3).report
     assert r.messages_dropped > 0.3 * r.messages_sent
     assert not r.deadlock and r.collisions == 0 and r.delivered == p.num_missions and r.late_plans == 0
-    assert r.min_separation_m >= slow.safety_m + slow.margin_m - 1e-6
+    assert r.min_separation_m >= slow.safety_m + slow.margin - 1e-6
     fast = simulate(p, plan.solution, seed=3).report
     assert r.actual_time_s >= fast.actual_time_s - 1e-9
 

@@ -255,7 +255,7 @@ def cmd_simulate(a: argparse.Namespace) -> int:
     _not_an_input(log, a.problem, a.solution, option="--log")
     problem = read_problem(a.problem)
     solution = read_solution(a.solution, problem)
-    cfg = SimConfig(latency_s=a.latency_ms / 1000.0, drop_rate=a.drop_rate, gui=a.gui)
+    cfg = SimConfig(latency_s=a.latency_ms / 1000.0, drop_rate=a.drop_rate, gui=a.gui, dynamics=a.dynamics)
     with bar("simulating", None, a.quiet, unit="s") as b:
         result = simulate(problem, solution, cfg, seed=a.seed, progress=SimBar(b))
     path = result.write_log(log)
@@ -411,6 +411,9 @@ def build_parser() -> argparse.ArgumentParser:
                     help="message bus latency (default 3.94 ms)")
     sm.add_argument("--drop-rate", type=_real(0.0, 0.9), default=0.0,
                     help="share of bus messages lost, 0 ... 0.9 (default 0; agents re-send)")
+    sm.add_argument("--dynamics", choices=("integrator", "quadrotor"), default="integrator",
+                    help="drone model: single integrator (default, as in the paper) or Crazyflie quadrotor "
+                         "dynamics from PyFlyt")
     sm.add_argument("--seed", type=SEED, default=0)
     sm.add_argument("--gui", action="store_true", help="open PyBullet's window")
     common(sm)

@@ -11,7 +11,9 @@ control step it asks for the point its trajectory reaches one step later.
 
 from __future__ import annotations
 
+import math
 import time
+from collections.abc import Sequence
 from dataclasses import dataclass
 
 from ..model import Problem, Solution
@@ -60,6 +62,10 @@ class Agent:
         self.compute_s = 0.0
         """Wall time spent planning (the simulation charges `plan_budget_s` per plan instead)."""
         self.compute_max_s = 0.0
+        self.tracking_sum_m = 0.0
+        self.tracking_samples = 0
+        self.tracking_max_m = 0.0
+        """Distance of its drone from its setpoint (`observe`), while the setpoint is off the ground."""
 
     # -- the bus ---------------------------------------------------------------------------
 
@@ -116,6 +122,16 @@ class Agent:
 
     def setpoint(self, t: float) -> Point:
         return self.view.tracks[self.drone].at(t)
+
+    def observe(self, t: float, position: Sequence[float]) -> None:
+        """Where its drone is at `t` (its state estimate): the tracking error against its own
+        setpoint, which the safety argument needs within half the clearance's margin."""
+        goal = self.setpoint(t)
+        if goal[2] > self._air.ground_m + 0.02:
+            error = math.dist(position, goal)
+            self.tracking_sum_m += error
+            self.tracking_samples += 1
+            self.tracking_max_m = max(self.tracking_max_m, error)
 
     def finished(self, t: float) -> bool:
         """Its last leg is planned and flown (or it never had one)."""

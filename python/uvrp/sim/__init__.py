@@ -58,6 +58,12 @@ class SimReport:
     """Agents still jammed when the run ended."""
     livelocks: int = 0
     """Jams during which the agent still flew more than a metre (climbs, loops, detours)."""
+    dynamics: str = "integrator"
+    tracking_error_mean_m: float = 0.0
+    """Mean distance of an airborne drone from its setpoint (0 for the single integrator)."""
+    tracking_error_max_m: float = 0.0
+    margin_m: float = 0.0
+    """The clearance's margin the run planned with (twice the largest tracking error it covers)."""
 
     @property
     def time_error(self) -> float:
@@ -83,6 +89,9 @@ class SimReport:
             f"({100 * self.time_error:+.1f}%)",
             f"distance: predicted {self.predicted_distance_m:8.2f} m, actual {self.actual_distance_m:8.2f} m "
             f"({100 * self.distance_error:+.1f}%, includes take-off and landing)",
+            f"dynamics: {self.dynamics}; tracking error mean {1000 * self.tracking_error_mean_m:.0f} mm, "
+            f"max {1000 * self.tracking_error_max_m:.0f} mm (margin {1000 * self.margin_m:.0f} mm covers "
+            f"{500 * self.margin_m:.0f} mm)",
             f"planning: {self.plans} legs ({self.fallbacks} with vertical climbs), {self.late_plans} late, "
             f"{self.planning_time_s:.2f} s (longest {1000 * self.planning_max_s:.0f} ms); messages "
             f"{self.messages_sent} sent, {self.messages_dropped} dropped; simulated {self.realtime_factor:.1f}x "
@@ -101,7 +110,8 @@ class SimResult:
 
 def simulate(problem: Problem, solution: Solution, config: SimConfig = SimConfig(), seed: int = 0,
              progress: Callable[[float, float], None] | None = None) -> SimResult:
-    """Flies `solution` in a headless PyBullet world (config.gui for a window). Refuses, before
+    """Flies `solution` in a headless PyBullet world (config.gui for a window), with the drones'
+    dynamics of `config.dynamics`. Refuses, before
     flying, a problem outside the conditions of `uvrp.coordination.safety`.
     `progress(simulated_s, predicted_s)` is called about once per simulated second."""
     check_int("seed", seed, 0, MAX_SEED)
@@ -140,6 +150,10 @@ def simulate(problem: Problem, solution: Solution, config: SimConfig = SimConfig
         deadlock_reason=rec.stopped,
         wall_time_s=wall,
         **jam_summary(jams),
+        dynamics=cfg.dynamics,
+        tracking_error_mean_m=sum(a.tracking_sum_m for a in agents) / max(1, sum(a.tracking_samples for a in agents)),
+        tracking_error_max_m=max((a.tracking_max_m for a in agents), default=0.0),
+        margin_m=cfg.margin,
     )
     paths = [{"t": 0.0, "agent": f"d{a.drone}",
               "points": [[round(p[0], 3), round(p[1], 3)] for p in a.view.tracks[a.drone].points]} for a in agents]

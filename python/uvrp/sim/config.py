@@ -9,6 +9,11 @@ from ..coordination.safety import Airspace
 from ..errors import UvrpError
 from . import crazyflie
 
+#: The margin for each kind of dynamics: the single integrator tracks exactly (a centimetre for
+#: rounding); the quadrotor's is twice its largest tracking error measured on the paper table's
+#: sizes (benchmarks/bench_quadrotor.py, RESULTS.md), rounded up.
+MARGIN_M = {"integrator": 0.01, "quadrotor": 0.25}
+
 #: Longest flight the simulator runs (simulated seconds): beyond it a run would take hours.
 MAX_SIM_TIME_S = 4 * 3600.0
 
@@ -27,10 +32,13 @@ class SimConfig:
     """A plan takes effect this long after it is published (the protocol's delivery bound)."""
     resend_s: float = 0.025
     """How often agents re-send plans another agent has not confirmed."""
-    margin_m: float = 0.01
-    """Clearance planned beyond the safety distance. The single integrator follows its
-    trajectory exactly, so a centimetre (for rounding) is enough; a drone that tracks its
-    setpoint with an error needs that error here (see `uvrp.coordination.safety`)."""
+    dynamics: str = "integrator"
+    """'integrator': each drone reaches its setpoint every step (the paper's model); 'quadrotor':
+    Crazyflie dynamics from PyFlyt (`uvrp.sim.quadrotor`)."""
+    margin_m: float | None = None
+    """Clearance planned beyond the safety distance; None: `MARGIN_M` of the dynamics. Two drones
+    that each stray e from their setpoints come 2e closer than planned, so the margin must be
+    at least twice the largest tracking error (see `uvrp.coordination.safety`)."""
     safety_m: float = crazyflie.SAFETY_DISTANCE_M
     formation_m: float = 0.0
     """Smallest radius of a group's formation; 0: as small as one clearance between places allows."""
@@ -54,16 +62,22 @@ class SimConfig:
                   "margin_m": (0.0, 1.0), "safety_m": (0.01, 10.0), "formation_m": (0.0, 10.0),
                   "altitude_m": (0.05, 10.0), "glide_m": (0.0, 100.0), "step_m": (0.01, 10.0),
                   "watchdog_s": (1.0, 3600.0), "log_rate_hz": (0.1, 1000.0), "max_time_s": (0.0, MAX_SIM_TIME_S)}
+        if self.dynamics not in MARGIN_M:
+            raise UvrpError(f"SimConfig.dynamics: must be one of {', '.join(MARGIN_M)}, got {self.dynamics!r:.40}")
         for name, (lo, hi) in ranges.items():
             value = getattr(self, name)
-            if value is None and name == "max_time_s":
+            if value is None and name in ("max_time_s", "margin_m"):
                 continue
             if isinstance(value, bool) or not isinstance(value, (int, float)) or not lo <= value <= hi:
                 raise UvrpError(f"SimConfig.{name}: must be a number in [{lo:g}, {hi:g}], got {value!r:.40}")
         self.airspace()  # the levels must fit
 
+    @property
+    def margin(self) -> float:
+        return MARGIN_M[self.dynamics] if self.margin_m is None else self.margin_m
+
     def airspace(self) -> Airspace:
-        return Airspace(cruise_m=self.altitude_m, ground_m=crazyflie.RADIUS_M, clearance_m=self.safety_m + self.margin_m,
+        return Airspace(cruise_m=self.altitude_m, ground_m=crazyflie.RADIUS_M, clearance_m=self.safety_m + self.margin,
                         glide_m=self.glide_m, step_m=self.step_m, formation_m=self.formation_m)
 
     def agent(self) -> AgentConfig:

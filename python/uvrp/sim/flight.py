@@ -2,8 +2,9 @@
 
 The world is the only place that knows every position. Each control step it hands the bus's
 due messages to their receivers, lets every agent plan and publish, moves each drone towards the
-setpoint its agent asks for (a single integrator: the velocity that reaches it in one step),
-and measures what the agents cannot: separation, jams, distance flown. Payloads follow their
+setpoint its agent asks for (a single integrator: the velocity that reaches it in one step; or
+a quadrotor, `quadrotor`), hands each agent its drone's position (its state estimate), and
+measures what the agents cannot: separation, jams, distance flown. Payloads follow their
 group from the pickup the group's leader reports to the drop.
 """
 
@@ -50,13 +51,12 @@ def fly(problem: Problem, solution: Solution, cfg: SimConfig, seed: int,
     legs = plan_legs(problem, solution)
     agents = [Agent(k, problem, solution, legs, air, cfg.agent()) for k in range(n)]
     bus = Bus(n, cfg.latency_s, cfg.drop_rate, seed)
-    world = World([d.depot for d in problem.drones], [ms.pickup for ms in problem.missions], cfg.dt, cfg.gui,
-                  solid=cfg.interaction)
+    world = _world(problem, cfg, seed)
     rec = Record(flown=[0.0] * n)
     jams = JamMonitor()
     member_of: list[int | None] = [None] * n
     groups: dict[int, tuple[int, ...]] = {}
-    pos = np.array([world.position(k) for k in range(n)])
+    pos = world.positions()
     same_group = np.zeros((n, n), dtype=bool)
     upper = np.triu(np.ones((n, n), dtype=bool), 1)
     colliding: set[tuple[int, int]] = set()
@@ -94,12 +94,16 @@ def fly(problem: Problem, solution: Solution, cfg: SimConfig, seed: int,
             if known < n * len(legs) and t - last_change > cfg.watchdog_s:
                 rec.stopped = f"no leg was planned for {cfg.watchdog_s:.0f} s (the bus lost every re-sending?)"
                 break
-            # Move every drone to its agent's setpoint one step ahead.
+            # Every drone follows its agent's setpoint one step ahead (with the setpoint's
+            # velocity, for a world with dynamics).
             target = np.array([a.setpoint(t + cfg.dt) for a in agents])
-            for k in range(n):
-                world.command(k, tuple((target[k] - pos[k]) / cfg.dt))
-            world.step()
-            new = np.array([world.position(k) for k in range(n)])
+            lead = t + world.lead_s
+            velocity = (np.array([a.setpoint(lead + cfg.dt) for a in agents])
+                        - np.array([a.setpoint(lead) for a in agents])) / cfg.dt
+            world.follow(target, velocity)
+            new = world.positions()
+            for k, a in enumerate(agents):
+                a.observe(t + cfg.dt, new[k])
             moved = np.linalg.norm(new - pos, axis=1)
             for k in range(n):
                 rec.flown[k] += float(moved[k])
@@ -119,6 +123,15 @@ def fly(problem: Problem, solution: Solution, cfg: SimConfig, seed: int,
         world.close()
     _frame(rec, rec.clock, pos, member_of, final=True)
     return rec, agents, bus, jams
+
+
+def _world(problem: Problem, cfg: SimConfig, seed: int):
+    depots, payloads = [d.depot for d in problem.drones], [ms.pickup for ms in problem.missions]
+    if cfg.dynamics == "quadrotor":
+        from .quadrotor import QuadrotorWorld
+
+        return QuadrotorWorld(depots, payloads, cfg.dt, cfg.gui, solid=cfg.interaction, seed=seed)
+    return World(depots, payloads, cfg.dt, cfg.gui, solid=cfg.interaction)
 
 
 def _event(rec: Record, world: World, pos, member_of, groups, when: float, kind: str, mission: int | None,

@@ -1,6 +1,6 @@
 """The PyBullet world: Crazyflie-sized bodies driven as single integrators (a velocity command
 per step, integrated by PyBullet with gravity off and no damping), and payload boxes that follow
-their group while lifted."""
+their group while lifted. `uvrp.sim.quadrotor` is the same world with quadrotor dynamics."""
 
 from __future__ import annotations
 
@@ -8,23 +8,31 @@ import contextlib
 import os
 import sys
 
+import numpy as np
+
 from . import crazyflie
 
 Point3 = tuple[float, float, float]
 
 
 @contextlib.contextmanager
-def _quiet_import():
-    # pybullet writes its build time to stderr (fd 2, from C) on import.
+def quiet(*fds: int):
+    """Silences file descriptors (from C too): pybullet writes its build time to stderr on
+    import, and PyFlyt's Aviary writes escape codes to stdout."""
+    fds = fds or (2,)
+    sys.stdout.flush()
     sys.stderr.flush()
-    saved = os.dup(2)
+    saved = [os.dup(fd) for fd in fds]
     devnull = os.open(os.devnull, os.O_WRONLY)
     try:
-        os.dup2(devnull, 2)
+        for fd in fds:
+            os.dup2(devnull, fd)
         yield
     finally:
-        os.dup2(saved, 2)
-        os.close(saved)
+        sys.stdout.flush()
+        for fd, copy in zip(fds, saved):
+            os.dup2(copy, fd)
+            os.close(copy)
         os.close(devnull)
 
 
@@ -32,7 +40,7 @@ class World:
     def __init__(self, depots: list[tuple[float, float]], payloads: list[tuple[float, float]], dt: float,
                  gui: bool = False, solid: bool = True) -> None:
         """`solid=False`: drones pass through each other (for runs that ignore each other)."""
-        with _quiet_import():
+        with quiet():
             import pybullet as pb
 
             self.pb = pb
@@ -61,11 +69,21 @@ class World:
         self.payloads = [pb.createMultiBody(0, -1, box, [x, y, 0.02], physicsClientId=self.client)
                          for x, y in payloads]
 
-    def command(self, drone: int, velocity: Point3) -> None:
-        self.pb.resetBaseVelocity(self.drones[drone], list(velocity), [0, 0, 0], physicsClientId=self.client)
+        self.dt = dt
 
-    def step(self) -> None:
+    #: A single integrator needs no velocity ahead of its setpoint.
+    lead_s = 0.0
+
+    def follow(self, setpoints: np.ndarray, velocities: np.ndarray) -> None:
+        """One control step: each drone reaches its setpoint (an (n, 3) array) at the step's end
+        (the velocity that gets it there; `velocities` is for worlds with dynamics)."""
+        for k, body in enumerate(self.drones):
+            v = (setpoints[k] - np.asarray(self.position(k))) / self.dt
+            self.pb.resetBaseVelocity(body, [float(c) for c in v], [0, 0, 0], physicsClientId=self.client)
         self.pb.stepSimulation(physicsClientId=self.client)
+
+    def positions(self) -> np.ndarray:
+        return np.array([self.position(k) for k in range(len(self.drones))])
 
     def position(self, drone: int) -> Point3:
         return tuple(self.pb.getBasePositionAndOrientation(self.drones[drone], physicsClientId=self.client)[0])
@@ -79,5 +97,5 @@ class World:
                                                 physicsClientId=self.client)
 
     def close(self) -> None:
-        with contextlib.suppress(Exception), _quiet_import():
+        with contextlib.suppress(Exception), quiet():
             self.pb.disconnect(physicsClientId=self.client)
