@@ -1,8 +1,11 @@
 """Simulation speed: how much faster than real time the headless PyBullet simulation with its
 coordination flies plans of one size (default n=5, m=25), on one core (issue 4 target: at least 5x;
-issue 11: 50x at (5, 25), 20x at (10, 40)).
+issue 11: 50x at (5, 25), 20x at (10, 40); issue 12, quadrotor dynamics: 2x at (5, 25)).
 
-Run: .venv/bin/python benchmarks/bench_sim.py [--trials T] [--size N,M]
+With `--dynamics quadrotor` the first run of the process also pays PyFlyt's one-time compilation
+of its controllers (numba, about 10 s): that run is reported, and left out of the mean and worst.
+
+Run: .venv/bin/python benchmarks/bench_sim.py [--trials T] [--size N,M] [--dynamics quadrotor]
 """
 
 from __future__ import annotations
@@ -15,10 +18,10 @@ from statistics import fmean
 
 from uvrp import generate, solve
 from uvrp.experiments.sim_vs_predicted import DEPOT_SEPARATION_M
-from uvrp.sim import simulate
+from uvrp.sim import SimConfig, simulate
 
 
-def run(trials: int = 3, size: tuple[int, int] = (5, 25)) -> float:
+def run(trials: int = 3, size: tuple[int, int] = (5, 25), dynamics: str = "integrator") -> float:
     if hasattr(os, "sched_setaffinity"):
         os.sched_setaffinity(0, {sorted(os.sched_getaffinity(0))[0]})  # one core
     factors, walls = [], []
@@ -26,15 +29,18 @@ def run(trials: int = 3, size: tuple[int, int] = (5, 25)) -> float:
         for t in range(trials):
             p = generate("paper", *size, seed=t, min_depot_separation=DEPOT_SEPARATION_M)
             plan = solve(p, solver, seed=t, params={"threads": 1} if solver == "lns" else None)
-            r = simulate(p, plan.solution, seed=t).report
-            factors.append(r.realtime_factor)
+            r = simulate(p, plan.solution, SimConfig(dynamics=dynamics), seed=t).report
+            first = dynamics == "quadrotor" and not walls
+            if not first:
+                factors.append(r.realtime_factor)
             walls.append(r.wall_time_s)
             print(f"{solver} instance {t}: simulated {r.actual_time_s:.1f} s in {r.wall_time_s:.2f} s wall "
                   f"= {r.realtime_factor:.1f}x real time ({r.plans} legs planned, {r.fallbacks} with vertical "
-                  f"climbs, {r.planning_time_s:.2f} s planning)")
-    print(f"{size}: mean {fmean(factors):.1f}x, worst {min(factors):.1f}x faster than real time on one core")
+                  f"climbs, {r.planning_time_s:.2f} s planning)" + (" (with the one-time compilation)" if first else ""))
+    print(f"{size}, {dynamics}: mean {fmean(factors):.1f}x, worst {min(factors):.1f}x faster than real time on one core")
     print(f"machine: {platform.machine()} python {sys.version.split()[0]}")
-    print(f"command: .venv/bin/python benchmarks/bench_sim.py --trials {trials} --size {size[0]},{size[1]}")
+    print(f"command: .venv/bin/python benchmarks/bench_sim.py --trials {trials} --size {size[0]},{size[1]} "
+          f"--dynamics {dynamics}")
     return min(factors)
 
 
@@ -42,6 +48,7 @@ if __name__ == "__main__":
     ap = argparse.ArgumentParser()
     ap.add_argument("--trials", type=int, default=3)
     ap.add_argument("--size", default="5,25", help="N,M")
+    ap.add_argument("--dynamics", choices=("integrator", "quadrotor"), default="integrator")
     a = ap.parse_args()
     n, m = (int(x) for x in a.size.split(","))
-    run(a.trials, (n, m))
+    run(a.trials, (n, m), a.dynamics)

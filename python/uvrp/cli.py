@@ -20,7 +20,7 @@ from .errors import UvrpError
 from .evaluation import DEFAULT_MU, evaluate
 from .generate import MAX_DRONES, MAX_MISSIONS, PRESETS, generate
 from .limits import MAX_COUNT, MAX_SEED, MAX_TIME_LIMIT_S
-from .io import read_problem, read_solution, write_problem, write_solution, problem_to_dict
+from .io import problem_to_dict, read_problem, read_solution, write_json, write_problem, write_solution
 from .progress import SimBar, SolverBar, bar
 from .solve import DEFAULT_SOLVER, SOLVERS, solve
 
@@ -265,6 +265,25 @@ def cmd_simulate(a: argparse.Namespace) -> int:
     return 0 if not result.report.deadlock else 1
 
 
+def cmd_fly(a: argparse.Namespace) -> int:
+    from .flight import fly, read_fleet
+
+    log = a.log if a.log is not None else a.solution.with_suffix(".flightlog.json")
+    _not_an_input(log, a.problem, a.solution, a.fleet, option="--log")
+    problem = read_problem(a.problem)
+    solution = read_solution(a.solution, problem)
+    fleet = read_fleet(a.fleet, problem)
+    with bar("dry run" if a.dry_run else "flying", None, a.quiet, unit="s") as b:
+        result = fly(problem, solution, fleet, dry_run=a.dry_run, seed=a.seed, progress=SimBar(b))
+    if a.dry_run:
+        print(result.describe(fleet))
+    path = write_json(log, result.log)
+    print(result.report.summary())
+    if not a.quiet:
+        print(f"wrote {path}", file=sys.stderr)
+    return 0 if not result.report.deadlock else 1
+
+
 def cmd_sim_vs_predicted(a: argparse.Namespace) -> int:
     _output_folder(a.output)
     from .experiments import sim_vs_predicted as svp
@@ -418,6 +437,17 @@ def build_parser() -> argparse.ArgumentParser:
     sm.add_argument("--gui", action="store_true", help="open PyBullet's window")
     common(sm)
     sm.set_defaults(func=cmd_simulate)
+
+    fl = sub.add_parser("fly", help="fly a plan on Crazyflies through cflib (or --dry-run: print every command)")
+    fl.add_argument("problem", type=Path)
+    fl.add_argument("solution", type=Path)
+    fl.add_argument("--fleet", type=Path, required=True,
+                    help="Crazyswarm2-style crazyflies.yaml: robots with uri and initial_position on their depots")
+    fl.add_argument("--dry-run", action="store_true", help="no radio: print the command sequence of every drone")
+    fl.add_argument("--log", type=Path, help="JSON log to write (default: SOLUTION.flightlog.json)")
+    fl.add_argument("--seed", type=SEED, default=0)
+    common(fl)
+    fl.set_defaults(func=cmd_fly)
 
     pl = sub.add_parser("plot", help="draw a plan's routes and timeline")
     pl.add_argument("problem", type=Path)

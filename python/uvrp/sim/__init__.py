@@ -109,11 +109,12 @@ class SimResult:
 
 
 def simulate(problem: Problem, solution: Solution, config: SimConfig = SimConfig(), seed: int = 0,
-             progress: Callable[[float, float], None] | None = None) -> SimResult:
+             progress: Callable[[float, float], None] | None = None, world=None) -> SimResult:
     """Flies `solution` in a headless PyBullet world (config.gui for a window), with the drones'
     dynamics of `config.dynamics`. Refuses, before
     flying, a problem outside the conditions of `uvrp.coordination.safety`.
-    `progress(simulated_s, predicted_s)` is called about once per simulated second."""
+    `progress(simulated_s, predicted_s)` is called about once per simulated second. `world`:
+    fly in this world instead (`uvrp.flight`: real Crazyflies, or a dry run)."""
     check_int("seed", seed, 0, MAX_SEED)
     solution.check(problem)
     check_conditions(problem, config.airspace())
@@ -127,7 +128,7 @@ def simulate(problem: Problem, solution: Solution, config: SimConfig = SimConfig
         cfg = SimConfig(**{**asdict(cfg), "max_time_s": min(3 * predicted.time + 120, MAX_SIM_TIME_S)})
     clock = time.perf_counter()
     rec, agents, bus, monitor = fly(problem, solution, cfg, seed,
-                                    None if progress is None else (lambda t: progress(t, predicted.time)))
+                                    None if progress is None else (lambda t: progress(t, predicted.time)), world)
     jams = monitor.finish(rec.clock)
     wall = time.perf_counter() - clock
     report = SimReport(
@@ -150,7 +151,7 @@ def simulate(problem: Problem, solution: Solution, config: SimConfig = SimConfig
         deadlock_reason=rec.stopped,
         wall_time_s=wall,
         **jam_summary(jams),
-        dynamics=cfg.dynamics,
+        dynamics=cfg.dynamics if world is None else type(world).__name__,
         tracking_error_mean_m=sum(a.tracking_sum_m for a in agents) / max(1, sum(a.tracking_samples for a in agents)),
         tracking_error_max_m=max((a.tracking_max_m for a in agents), default=0.0),
         margin_m=cfg.margin,

@@ -12,7 +12,10 @@ from . import crazyflie
 #: The margin for each kind of dynamics: the single integrator tracks exactly (a centimetre for
 #: rounding); the quadrotor's is twice its largest tracking error measured on the paper table's
 #: sizes (benchmarks/bench_quadrotor.py, RESULTS.md), rounded up.
-MARGIN_M = {"integrator": 0.01, "quadrotor": 0.25}
+MARGIN_M = {"integrator": 0.01, "quadrotor": 0.15}
+#: The cruise altitude for each kind of dynamics: the quadrotor's larger clearance needs room for
+#: the three levels, each a clearance apart (`coordination.safety.Airspace`).
+ALTITUDE_M = {"integrator": crazyflie.ALTITUDE_M, "quadrotor": 0.7}
 
 #: Longest flight the simulator runs (simulated seconds): beyond it a run would take hours.
 MAX_SIM_TIME_S = 4 * 3600.0
@@ -42,7 +45,8 @@ class SimConfig:
     safety_m: float = crazyflie.SAFETY_DISTANCE_M
     formation_m: float = 0.0
     """Smallest radius of a group's formation; 0: as small as one clearance between places allows."""
-    altitude_m: float = crazyflie.ALTITUDE_M
+    altitude_m: float | None = None
+    """Cruise altitude; None: `ALTITUDE_M` of the dynamics."""
     glide_m: float = 1.0
     """Horizontal length of a shallow climb or descent."""
     step_m: float = 0.1
@@ -66,7 +70,7 @@ class SimConfig:
             raise UvrpError(f"SimConfig.dynamics: must be one of {', '.join(MARGIN_M)}, got {self.dynamics!r:.40}")
         for name, (lo, hi) in ranges.items():
             value = getattr(self, name)
-            if value is None and name in ("max_time_s", "margin_m"):
+            if value is None and name in ("max_time_s", "margin_m", "altitude_m"):
                 continue
             if isinstance(value, bool) or not isinstance(value, (int, float)) or not lo <= value <= hi:
                 raise UvrpError(f"SimConfig.{name}: must be a number in [{lo:g}, {hi:g}], got {value!r:.40}")
@@ -76,8 +80,12 @@ class SimConfig:
     def margin(self) -> float:
         return MARGIN_M[self.dynamics] if self.margin_m is None else self.margin_m
 
+    @property
+    def altitude(self) -> float:
+        return ALTITUDE_M[self.dynamics] if self.altitude_m is None else self.altitude_m
+
     def airspace(self) -> Airspace:
-        return Airspace(cruise_m=self.altitude_m, ground_m=crazyflie.RADIUS_M, clearance_m=self.safety_m + self.margin,
+        return Airspace(cruise_m=self.altitude, ground_m=crazyflie.RADIUS_M, clearance_m=self.safety_m + self.margin,
                         glide_m=self.glide_m, step_m=self.step_m, formation_m=self.formation_m)
 
     def agent(self) -> AgentConfig:

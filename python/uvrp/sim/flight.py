@@ -45,13 +45,16 @@ class Record:
 
 
 def fly(problem: Problem, solution: Solution, cfg: SimConfig, seed: int,
-        on_second: Callable[[float], None] | None = None) -> tuple[Record, list[Agent], Bus, JamMonitor]:
+        on_second: Callable[[float], None] | None = None,
+        world=None) -> tuple[Record, list[Agent], Bus, JamMonitor]:
+    """`world`: where the drones are (default: the simulated world of `cfg.dynamics`); real
+    Crazyflies are one (`uvrp.flight`). It is closed however the flight ends."""
     n = problem.num_drones
     air = cfg.airspace()
     legs = plan_legs(problem, solution)
     agents = [Agent(k, problem, solution, legs, air, cfg.agent()) for k in range(n)]
     bus = Bus(n, cfg.latency_s, cfg.drop_rate, seed)
-    world = _world(problem, cfg, seed)
+    world = _world(problem, cfg, seed) if world is None else world
     rec = Record(flown=[0.0] * n)
     jams = JamMonitor()
     member_of: list[int | None] = [None] * n
@@ -97,9 +100,7 @@ def fly(problem: Problem, solution: Solution, cfg: SimConfig, seed: int,
             # Every drone follows its agent's setpoint one step ahead (with the setpoint's
             # velocity, for a world with dynamics).
             target = np.array([a.setpoint(t + cfg.dt) for a in agents])
-            lead = t + world.lead_s
-            velocity = (np.array([a.setpoint(lead + cfg.dt) for a in agents])
-                        - np.array([a.setpoint(lead) for a in agents])) / cfg.dt
+            velocity = _velocities(agents, t, cfg.dt, world.lead_s)
             world.follow(target, velocity)
             new = world.positions()
             for k, a in enumerate(agents):
@@ -125,6 +126,17 @@ def fly(problem: Problem, solution: Solution, cfg: SimConfig, seed: int,
     return rec, agents, bus, jams
 
 
+def _velocities(agents: list[Agent], t: float, dt: float, lead: tuple[float, float]) -> np.ndarray:
+    """Each setpoint's velocity `lead` (horizontal, vertical) seconds ahead, an (n, 3) array."""
+    out = np.zeros((len(agents), 3))
+    if lead == (0.0, 0.0):
+        return out
+    for k, a in enumerate(agents):
+        for axes, ahead in ((slice(0, 2), lead[0]), (slice(2, 3), lead[1])):
+            out[k, axes] = (np.subtract(a.setpoint(t + ahead + dt), a.setpoint(t + ahead)) / dt)[axes]
+    return out
+
+
 def _world(problem: Problem, cfg: SimConfig, seed: int):
     depots, payloads = [d.depot for d in problem.drones], [ms.pickup for ms in problem.missions]
     if cfg.dynamics == "quadrotor":
@@ -147,6 +159,9 @@ def _event(rec: Record, world: World, pos, member_of, groups, when: float, kind:
         rec.delivered += 1
         x, y = problem.missions[mission].delivery
         world.place_payload(mission, (x, y, 0.02))
+    note = getattr(world, "note", None)  # a real world records the lifts and drops with its commands
+    if note is not None:
+        note(kind, mission, drones)
     entry = {"t": round(when, 3), "kind": kind}
     if mission is not None:
         entry["mission"] = mission

@@ -1,6 +1,7 @@
 """The world with quadrotor dynamics: each drone is PyFlyt's `QuadX` with its Crazyflie 2.x model
 (`cf2x`: motor lag and noise, drag, PyBullet rigid-body physics at 240 Hz) under PyFlyt's own
-cascaded PID controllers, in its ground-frame velocity mode (vx, vy, yaw rate, vz) at 120 Hz.
+cascaded PID controllers (two of its gains raised, see below), in its ground-frame velocity mode
+(vx, vy, yaw rate, vz) at 120 Hz.
 
 What the agents send is a position setpoint per control step, as they would to a Crazyflie. The
 tracking law on top of PyFlyt's velocity loop is the usual one for following a trajectory:
@@ -8,7 +9,8 @@ the setpoint's velocity taken `LEAD_S` ahead (it makes up for the velocity loop'
 corners and stops begin in time) plus `GAIN_PER_S` times the position error. What is modelled:
 the drones' flight dynamics and their tracking error. What is not: the payload's mass and
 the forces between it and its carriers (a payload follows its group kinematically, as in the
-single-integrator world), downwash between drones, and wind.
+single-integrator world), downwash between drones, wind, and standing on the floor (drones
+start and end hovering at the plan's ground level, 5 cm).
 """
 
 from __future__ import annotations
@@ -18,16 +20,28 @@ import contextlib
 import numpy as np
 
 from ..errors import UvrpError
+from . import crazyflie
 from .world import quiet
 
 #: PyFlyt's QuadX control rate (Hz); the world steps it this often per control step of the agents.
 CONTROL_HZ = 120
 #: Position error feedback of the tracking law (1/s).
 GAIN_PER_S = 4.0
-#: How far ahead on the setpoint's trajectory its velocity is taken (s).
-LEAD_S = 0.25
+#: How far ahead on the setpoint's trajectory its velocity is taken (s), horizontally and
+#: vertically (PyFlyt's height loop answers faster than its tilt does).
+LEAD_S = (0.2, 0.05)
 #: PyFlyt's flight mode: ground-frame linear velocities and yaw rate.
 VELOCITY_MODE = 6
+#: Gains of PyFlyt's velocity loop (velocity error -> attitude, tilt limit in rad) and attitude
+#: loop, raised from the `cf2x` defaults (0.8 / 0.5 / 0.4 rad and 2.0): the plans turn sharply
+#: (a carry often leaves back the way its approach came), and with the defaults a U-turn at
+#: 0.5 m/s strays 0.23 m from its setpoint, with these 0.06 m.
+VELOCITY_KP, VELOCITY_KD, TILT_LIMIT_RAD, ATTITUDE_KP = 3.0, 0.5, 0.6, 4.0
+#: Integral gain of PyFlyt's vertical velocity loop, raised from 0.5: with it a drone sags
+#: centimetres below its height while it climbs, and sinks to the floor from 5 cm.
+CLIMB_KI = 3.0
+#: Simulated time the drones hover over their depots before the plan starts (not counted).
+WARM_UP_S = 3.0
 
 
 class QuadrotorWorld:
@@ -43,11 +57,21 @@ class QuadrotorWorld:
         with quiet(1, 2):
             from PyFlyt.core import Aviary
 
-            # The ground is where the plan has a drone standing: its body on the floor.
-            start = np.array([[x, y, 0.0] for x, y in depots], dtype=float)
+            # Each drone starts hovering at the plan's ground level over its depot: resting on
+            # PyFlyt's floor, a drone taking off along a shallow climb first drags along it
+            # (floor friction and ground effect are not what this model is for).
+            start = np.array([[x, y, crazyflie.RADIUS_M] for x, y in depots], dtype=float)
             self.av = Aviary(start_pos=start, start_orn=np.zeros_like(start), drone_type="quadx", render=gui,
                              np_random=np.random.default_rng(seed))
         self.av.set_mode(VELOCITY_MODE)
+        for drone in self.av.drones:  # PIDs in this mode: angular rate, attitude, velocity
+            attitude, velocity = drone.PIDs[1], drone.PIDs[2]
+            velocity.kp = np.full_like(velocity.kp, VELOCITY_KP)
+            velocity.kd = np.full_like(velocity.kd, VELOCITY_KD)
+            velocity.limits = np.full_like(velocity.limits, TILT_LIMIT_RAD)
+            attitude.kp = np.full_like(attitude.kp, ATTITUDE_KP)
+            climb = drone.z_PIDs[0]  # vertical velocity -> thrust
+            climb.ki = np.full_like(climb.ki, CLIMB_KI)
         if not solid:
             ids = [d.Id for d in self.av.drones]
             for i, a in enumerate(ids):
@@ -56,7 +80,11 @@ class QuadrotorWorld:
         box = self.av.createVisualShape(self.av.GEOM_BOX, halfExtents=[0.04, 0.04, 0.02],
                                         rgbaColor=[0.9, 0.5, 0.1, 1])
         self.payloads = [self.av.createMultiBody(0, -1, box, [x, y, 0.02]) for x, y in payloads]
-        self._last = self.positions()
+        # Before the plan's clock starts, each drone settles into its hover over the depot (its
+        # height loop's integrator needs a while to carry the weight).
+        self._last = start
+        for _ in range(round(WARM_UP_S / dt)):
+            self.follow(start, np.zeros_like(start))
 
     def follow(self, setpoints: np.ndarray, velocities: np.ndarray) -> None:
         """One control step towards `setpoints` (where each drone should be at its end), with the

@@ -71,8 +71,8 @@ class World:
 
         self.dt = dt
 
-    #: A single integrator needs no velocity ahead of its setpoint.
-    lead_s = 0.0
+    #: A single integrator needs no velocity ahead of its setpoint (horizontal, vertical lead).
+    lead_s = (0.0, 0.0)
 
     def follow(self, setpoints: np.ndarray, velocities: np.ndarray) -> None:
         """One control step: each drone reaches its setpoint (an (n, 3) array) at the step's end

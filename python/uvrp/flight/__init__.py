@@ -1,0 +1,69 @@
+"""Flying a plan on real Crazyflies through cflib, or dry-running it without a radio.
+
+The agents, the bus and the flight loop are the simulator's (`uvrp.sim.flight.fly`), unchanged;
+only the world differs (`crazyflies`): setpoints go to the Crazyflies over their radios and the
+drones' state estimates come back to the agents. Planning uses the quadrotor simulation's
+margin and altitude (`uvrp.sim.config`): the clearance's margin must cover twice the drones'
+tracking error, which for real Crazyflies depends on their positioning system (measure it
+first: the report gives the tracking error of every flight).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass, replace
+from pathlib import Path
+
+from ..model import Problem, Solution
+from ..sim import SimConfig, SimReport, simulate
+from ..sim import crazyflie as cf_params
+from ..sim.config import ALTITUDE_M, MARGIN_M
+from .crazyflies import Commands, CrazyflieWorld, DryRunWorld, FlightAbort, Fence
+from .fleet import Fleet, fleet_from_dict, read_fleet
+
+__all__ = ["Fleet", "FlightAbort", "FlightResult", "fleet_from_dict", "fly", "flight_config", "read_fleet"]
+
+
+@dataclass(frozen=True)
+class FlightResult:
+    report: SimReport
+    commands: Commands
+    log: dict
+
+    def describe(self, fleet: Fleet) -> str:
+        """The whole command sequence, drone by drone."""
+        out = []
+        for k, robot in enumerate(fleet.robots):
+            out.append(f"drones[{k}]: {robot.name} {robot.uri}")
+            out.extend("  " + line for line in self.commands.describe(k))
+        return "\n".join(out)
+
+
+def flight_config(**changes) -> SimConfig:
+    """The simulator's settings for a real flight: the quadrotor's margin and altitude."""
+    return replace(SimConfig(margin_m=MARGIN_M["quadrotor"], altitude_m=ALTITUDE_M["quadrotor"]), **changes)
+
+
+def fly(problem: Problem, solution: Solution, fleet: Fleet, *, dry_run: bool = False,
+        config: SimConfig | None = None, seed: int = 0, cache_dir: str | Path | None = None,
+        progress: Callable[[float, float], None] | None = None) -> FlightResult:
+    """Flies `solution` with `fleet` (or only records what it would send, `dry_run`).
+
+    Raises `UvrpError` before take-off (a battery too low, a Crazyflie that does not answer,
+    conditions of the coordination not met) and `FlightAbort` when the flight was ended for
+    safety (after landing every drone it could reach); Ctrl-C lands every drone, then raises
+    KeyboardInterrupt."""
+    cfg = config or flight_config()
+    air = cfg.airspace()
+    solution.check(problem)
+    fence = Fence.around(problem, air.cruise_m + air.clearance_m)
+    if dry_run:
+        world = DryRunWorld(fleet, problem, cfg.dt, fence, cf_params.RADIUS_M)
+    else:
+        from ..coordination.safety import check_conditions
+
+        check_conditions(problem, air)  # refuse before connecting to anything
+        world = CrazyflieWorld(fleet, problem, cfg.dt, fence, cf_params.RADIUS_M, air.clearance_m,
+                               None if cache_dir is None else str(cache_dir))
+    result = simulate(problem, solution, cfg, seed=seed, progress=progress, world=world)
+    return FlightResult(result.report, world.commands, result.log)

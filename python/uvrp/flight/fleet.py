@@ -1,0 +1,107 @@
+"""The fleet file: which Crazyflie (radio URI) flies which drone of the problem.
+
+The format is Crazyswarm2's `crazyflies.yaml`, so one file serves both:
+
+    robots:
+      cf1:
+        enabled: true
+        uri: radio://0/80/2M/E7E7E7E701
+        initial_position: [0.5, 0.5, 0.0]
+
+Every enabled robot must stand on a depot of the problem (within `DEPOT_TOLERANCE_M` in the
+plane): that is how a robot is given its drone, and a robot standing elsewhere would take off
+where the plan does not expect it. Other keys (`type`, `robot_types`, `all`, ...) are ignored.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from pathlib import Path
+
+from ..errors import UvrpError
+from ..model import Problem
+
+#: How far (in the plane) a robot's initial position may be from its drone's depot.
+DEPOT_TOLERANCE_M = 0.1
+URI_SCHEMES = ("radio://", "usb://", "udp://")
+
+
+@dataclass(frozen=True)
+class Robot:
+    name: str
+    uri: str
+    initial_position: tuple[float, float, float]
+
+
+@dataclass(frozen=True)
+class Fleet:
+    robots: tuple[Robot, ...]
+    """Indexed by drone: `robots[k]` flies drone k."""
+
+    def uri(self, drone: int) -> str:
+        return self.robots[drone].uri
+
+
+def read_fleet(path: str | Path, problem: Problem) -> Fleet:
+    """Reads a fleet file and gives each drone of `problem` the robot on its depot; one-line
+    errors name the robot or drone at fault."""
+    import yaml
+
+    path = Path(path)
+    try:
+        text = path.read_text(encoding="utf-8")
+    except (OSError, UnicodeDecodeError) as e:
+        raise UvrpError(f"{path}: cannot read the fleet file ({e.__class__.__name__}: {e})") from None
+    try:
+        data = yaml.safe_load(text)
+    except yaml.YAMLError as e:
+        raise UvrpError(f"{path}: not a YAML file ({str(e).splitlines()[0]})") from None
+    return fleet_from_dict(data, problem, str(path))
+
+
+def fleet_from_dict(data: object, problem: Problem, where: str = "fleet") -> Fleet:
+    if not isinstance(data, dict) or not isinstance(data.get("robots"), dict):
+        raise UvrpError(f"{where}: needs a 'robots' mapping (Crazyswarm2's crazyflies.yaml format)")
+    robots = [_robot(name, entry, where) for name, entry in data["robots"].items()]
+    robots = [r for r in robots if r is not None]
+    uris = [r.uri for r in robots]
+    for r in robots:
+        if uris.count(r.uri) > 1:
+            raise UvrpError(f"{where}: robots.{r.name}.uri: {r.uri} is used by more than one robot")
+    if len(robots) != problem.num_drones:
+        raise UvrpError(f"{where}: {len(robots)} enabled robots for {problem.num_drones} drones; "
+                        "enable exactly one robot per drone")
+    by_drone: list[Robot | None] = [None] * problem.num_drones
+    for r in robots:
+        near = [k for k, d in enumerate(problem.drones)
+                if math.dist(d.depot, r.initial_position[:2]) <= DEPOT_TOLERANCE_M]
+        if len(near) != 1:
+            what = "no depot" if not near else f"{len(near)} depots"
+            raise UvrpError(f"{where}: robots.{r.name}.initial_position {list(r.initial_position)}: {what} within "
+                            f"{DEPOT_TOLERANCE_M} m (each robot must stand on its drone's depot)")
+        k = near[0]
+        if by_drone[k] is not None:
+            raise UvrpError(f"{where}: robots.{r.name} and robots.{by_drone[k].name} both stand on drones[{k}]'s "
+                            "depot")
+        by_drone[k] = r
+    return Fleet(tuple(r for r in by_drone if r is not None))
+
+
+def _robot(name: object, entry: object, where: str) -> Robot | None:
+    field = f"{where}: robots.{name}"
+    if not isinstance(entry, dict):
+        raise UvrpError(f"{field}: must be a mapping with uri and initial_position")
+    enabled = entry.get("enabled", True)
+    if not isinstance(enabled, bool):
+        raise UvrpError(f"{field}.enabled: must be true or false")
+    if not enabled:
+        return None
+    uri = entry.get("uri")
+    if not isinstance(uri, str) or not uri.startswith(URI_SCHEMES) or len(uri) > 200:
+        raise UvrpError(f"{field}.uri: must be a Crazyflie URI ({', '.join(URI_SCHEMES)}...), got {uri!r:.60}")
+    position = entry.get("initial_position")
+    if (not isinstance(position, list) or len(position) != 3
+            or not all(isinstance(c, (int, float)) and not isinstance(c, bool) and math.isfinite(c) for c in position)):
+        raise UvrpError(f"{field}.initial_position: must be [x, y, z] in metres, got {position!r:.60}")
+    return Robot(str(name), uri, (float(position[0]), float(position[1]), float(position[2])))
