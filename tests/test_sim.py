@@ -3,7 +3,7 @@ import math
 
 import pytest
 
-from uvrp import Drone, Mission, Problem, generate, solve
+from uvrp import Drone, Mission, Problem, UvrpError, generate, solve
 from uvrp.cli import main
 from uvrp.io import write_problem, write_solution
 from uvrp.sim import SimConfig, simulate
@@ -213,3 +213,22 @@ def test_agents_hold_no_reference_to_each_other_or_to_the_world():
             stack.append(vars(obj))
         elif hasattr(obj, "__slots__"):
             stack.extend(getattr(obj, n) for n in obj.__slots__ if hasattr(obj, n))
+
+
+def test_quadrotors_fly_a_plan_safely_within_half_their_margin():
+    # PyFlyt's Crazyflie model under the same agents: every payload delivered, the safety
+    # distance kept, and the tracking error (real: above zero) within half the planned margin,
+    # which is what the safety argument needs.
+    p = generate("paper", 3, 5, 7, min_depot_separation=0.6)
+    plan = solve(p, "lns", seed=7, params={"threads": 1})
+    cfg = SimConfig(dynamics="quadrotor")
+    r = simulate(p, plan.solution, cfg, seed=7).report
+    assert r.delivered == 5 and r.collisions == 0 and not r.deadlock
+    assert r.dynamics == "quadrotor" and r.margin_m == cfg.margin
+    assert 0 < r.tracking_error_mean_m < r.tracking_error_max_m <= cfg.margin / 2
+    assert r.min_separation_m >= cfg.safety_m
+
+
+def test_an_unknown_dynamics_is_refused():
+    with pytest.raises(UvrpError, match="SimConfig.dynamics"):
+        SimConfig(dynamics="rocket")

@@ -16,8 +16,12 @@ trajectories, and, for drones whose next leg is not planned yet, their last know
 standing still for ever. Lower legs are checked against it in turn when they are planned. Every
 pair of drones outside one group is therefore kept `clearance_m` apart by whichever of their
 legs was planned later. A group flies as one rigid formation, each member checked. Agents fly
-their own published trajectory exactly (a single integrator tracks it exactly; for a real
-quadrotor, the clearance's margin above the safety distance must cover the tracking error).
+their own published trajectory. A single integrator tracks it exactly; a quadrotor strays from
+it by its tracking error e, so two drones planned `clearance_m` apart are at least
+`clearance_m - 2e` apart: the safety distance holds while e <= margin / 2, with margin =
+`clearance_m` - safety distance. The quadrotor simulation's margin is chosen from its measured
+worst tracking error (`uvrp.sim.config.MARGIN_M`), and every run reports its own tracking error
+beside the margin it planned with.
 A leg is planned only after every higher leg is known, whatever the bus delays or drops
 (`protocol`); a missing message stops planning, never makes it unsafe.
 
@@ -63,7 +67,7 @@ apart; 2. the parking altitude at least `clearance_m` above the ground level and
 cruise altitude (by construction of `Airspace`). Beyond them the argument needs nothing of the
 instance: payloads may sit anywhere, on depots or on each other, and groups may be the whole
 fleet. What it does not cover: obstacles in the workspace (there are none in the model), and a
-real drone's tracking error beyond the margin.
+drone's tracking error beyond half the margin.
 """
 
 from __future__ import annotations
