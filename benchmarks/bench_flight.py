@@ -101,7 +101,7 @@ def summary(name: str, rows: list[dict]) -> str:
 
 
 def main() -> None:
-    from uvrp.experiments.runners import ProcessRunner
+    from uvrp.experiments.dask_runner import runner_for
 
     ap = argparse.ArgumentParser()
     ap.add_argument("--instances", type=int, default=25)
@@ -109,9 +109,11 @@ def main() -> None:
     ap.add_argument("--workers", type=int, default=2)
     ap.add_argument("--first-seed", type=int, default=FIRST_SEED,
                     help="tune on other seeds (500...), report on the held-out default")
+    ap.add_argument("--scheduler", help="run the flights on this Dask cluster (tcp://HOST:PORT)")
+    ap.add_argument("--cluster", choices=("local",), help="start a Dask LocalCluster of --workers processes")
     a = ap.parse_args()
     jobs = [(name, a.first_seed + k) for name in a.families for k in range(a.instances)]
-    rows = ProcessRunner(a.workers).map(fly, jobs, None)
+    rows = runner_for(a.workers, a.scheduler, a.cluster).map(fly, jobs, None)
     print(f"{a.instances} instances per family (seeds {a.first_seed}...), one plan and one flight each; time and "
           "distance errors over the runs that finished. Jams per agent (`uvrp.sim.jams`): fatal (open at the end), "
           "cleared (count and time lost), livelocks (jams flown through). x real time over two worker processes "

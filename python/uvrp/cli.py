@@ -21,7 +21,7 @@ from .evaluation import DEFAULT_MU, evaluate
 from .generate import MAX_DRONES, MAX_MISSIONS, PRESETS, generate
 from .limits import MAX_COUNT, MAX_SEED, MAX_TIME_LIMIT_S
 from .io import problem_to_dict, read_problem, read_solution, write_json, write_problem, write_solution
-from .progress import SimBar, SolverBar, bar
+from .progress import JobBar, SimBar, SolverBar, bar
 from .solve import DEFAULT_SOLVER, SOLVERS, solve
 
 
@@ -221,20 +221,17 @@ def cmd_evaluate(a: argparse.Namespace) -> int:
 def cmd_table2(a: argparse.Namespace) -> int:
     _output_folder(a.output)
     from .experiments import table2
-    from .experiments.runners import ProcessRunner
 
     sizes = table2.SIZES if not a.sizes else tuple(a.sizes)
     todo = a.instances * len(sizes)
     with bar("table2 instances", todo, a.quiet, unit="inst") as b:
-        result = table2.run(a.instances, sizes, seed=a.seed, mu=a.mu, runner=ProcessRunner(a.workers),
-                            on_done=lambda: b.update(1))
+        result = table2.run(a.instances, sizes, seed=a.seed, mu=a.mu, runner=_runner(a), **_jobs(a, b))
     return _report(result, a)
 
 
 def cmd_pareto(a: argparse.Namespace) -> int:
     _output_folder(a.output)
     from .experiments import pareto
-    from .experiments.runners import ProcessRunner
 
     solvers = tuple(a.solvers)
     unknown = [s for s in solvers if s not in SOLVERS or s == "exact"]
@@ -243,8 +240,7 @@ def cmd_pareto(a: argparse.Namespace) -> int:
     todo = a.runs * len(a.mus) * len(solvers)
     with bar("pareto runs", todo, a.quiet, unit="run") as b:
         result = pareto.run(a.runs, mus=a.mus, solvers=solvers, drones=a.drones, missions=a.missions,
-                            instance_seed=a.instance_seed, seed=a.seed, runner=ProcessRunner(a.workers),
-                            on_done=lambda: b.update(1))
+                            instance_seed=a.instance_seed, seed=a.seed, runner=_runner(a), **_jobs(a, b))
     return _report(result, a)
 
 
@@ -287,15 +283,13 @@ def cmd_fly(a: argparse.Namespace) -> int:
 def cmd_sim_vs_predicted(a: argparse.Namespace) -> int:
     _output_folder(a.output)
     from .experiments import sim_vs_predicted as svp
-    from .experiments.runners import ProcessRunner
 
     sizes = svp.SIZES if not a.sizes else tuple(a.sizes)
     if a.solver not in SOLVERS or a.solver == "exact":
         raise UvrpError(f"--solver: unknown or unsuitable solver {a.solver!r}")
     with bar("trials", a.trials * a.instances * len(sizes), a.quiet, unit="trial") as b:
         result = svp.run(a.trials, sizes, instances=a.instances, solver=a.solver, seed=a.seed,
-                         runner=ProcessRunner(a.workers),
-                         on_done=lambda: b.update(1))
+                         runner=_runner(a), **_jobs(a, b))
     return _report(result, a)
 
 
@@ -338,6 +332,17 @@ def _report(result: Any, a: argparse.Namespace) -> int:
     return 0
 
 
+def _runner(a: argparse.Namespace):
+    from .experiments.dask_runner import runner_for
+
+    return runner_for(a.workers, a.scheduler, a.cluster)
+
+
+def _jobs(a: argparse.Namespace, b) -> dict:
+    """An experiment's journal in its output folder, and its progress on the bar."""
+    return {"journal": a.output, "resume": a.resume, "on_progress": JobBar(b)}
+
+
 def cmd_demo(a: argparse.Namespace) -> int:
     _output_folder(a.output)
     from . import demo
@@ -357,6 +362,10 @@ def build_parser() -> argparse.ArgumentParser:
     def experiment_common(q: argparse.ArgumentParser, output: str) -> None:
         q.add_argument("--seed", type=SEED, default=0)
         q.add_argument("--workers", type=_integer(1, 1024), default=None, help="worker processes (default: all cores)")
+        q.add_argument("--scheduler", metavar="tcp://HOST:PORT", help="run the jobs on this Dask cluster")
+        q.add_argument("--cluster", choices=("local",), help="start a Dask LocalCluster (--workers processes)")
+        q.add_argument("--resume", action="store_true",
+                       help="skip the jobs already in OUTPUT/jobs.jsonl (refused if written with other settings)")
         q.add_argument("-o", "--output", type=Path, default=Path(output))
         common(q)
 

@@ -42,3 +42,15 @@ class SimBar:
         self.bar.total = round(max(predicted_s, simulated_s), 1)
         self.bar.n = round(simulated_s, 1)
         self.bar.refresh()
+
+
+class JobBar:
+    """A `run_jobs(on_progress=...)` callback: jobs done (bar), failed and running (postfix)."""
+
+    def __init__(self, b: tqdm) -> None:
+        self.bar = b
+
+    def __call__(self, done: int, failed: int, running: int) -> None:
+        self.bar.n = done
+        self.bar.set_postfix_str(f"failed {failed}, running {running}", refresh=False)
+        self.bar.refresh()

@@ -17,6 +17,7 @@ from ..plotting.pareto import pareto_image
 from ..solve import DEFAULT_SOLVER, solve
 from ..tables import PARETO_PAPER_RUNS as PAPER_RUNS, ParetoData, front, write_files
 from . import checks
+from .jobs import Journal, run_jobs
 from .runners import Runner, default_runner
 from .table2 import derived_seed
 
@@ -63,6 +64,9 @@ def run(
     seed: int = 0,
     runner: Runner | None = None,
     on_done: Callable[[], None] | None = None,
+    on_progress: Callable[[int, int, int], None] | None = None,
+    journal: str | Path | None = None,
+    resume: bool = False,
 ) -> Pareto:
     runs, mus, solvers = checks.count(runs, "runs"), checks.fractions(mus, "mus"), checks.solvers(solvers)
     drones, missions = checks.count(drones, "drones"), checks.count(missions, "missions")
@@ -70,5 +74,8 @@ def run(
     generate("paper", drones, missions, instance_seed)  # refuse what the generator refuses before starting workers
     tasks = [Run(s, mu, r, derived_seed(seed, j, r), drones, missions, instance_seed)
              for s in solvers for j, mu in enumerate(mus) for r in range(runs)]
-    rows = (runner or default_runner()).map(run_one, tasks, on_done)
+    book = None if journal is None else Journal(journal, "pareto", {
+        "runs": runs, "mus": mus, "solvers": solvers, "drones": drones, "missions": missions,
+        "instance_seed": instance_seed, "seed": seed}, resume)
+    rows = run_jobs(runner or default_runner(), run_one, tasks, book, on_done, on_progress)
     return Pareto(tuple(rows), solvers, mus, drones, missions, instance_seed, runs)

@@ -24,6 +24,7 @@ from ..solve import solve
 from ..stats import mean_ci
 from ..tables import json_text, write_files
 from . import checks
+from .jobs import Journal, run_jobs
 from .runners import Runner, default_runner
 from .table2 import derived_seed
 
@@ -165,6 +166,9 @@ def run(
     seed: int = 0,
     runner: Runner | None = None,
     on_done: Callable[[], None] | None = None,
+    on_progress: Callable[[int, int, int], None] | None = None,
+    journal: str | Path | None = None,
+    resume: bool = False,
     sim: dict[str, Any] | None = None,
 ) -> SimVsPredicted:
     """`sim`: `SimConfig` fields to change for every trial (the defaults otherwise)."""
@@ -176,7 +180,10 @@ def run(
         _check_flyable(generate("paper", n, m, derived_seed(seed, n, m), min_depot_separation=DEPOT_SEPARATION_M))
     tasks = [Trial(n, m, t, instance_seed(seed, n, m, k), trial_seed(seed, n, m, k, t), solver, changes, k)
              for n, m in sizes for k in range(instances) for t in range(trials)]
-    rows = (runner or default_runner()).map(run_trial, tasks, on_done)
+    book = None if journal is None else Journal(journal, "sim-vs-predicted", {
+        "trials": trials, "sizes": sizes, "instances": instances, "solver": solver, "seed": seed,
+        "sim": changes}, resume)
+    rows = run_jobs(runner or default_runner(), run_trial, tasks, book, on_done, on_progress)
     return SimVsPredicted(tuple(rows), sizes, solver, trials, instances)
 
 

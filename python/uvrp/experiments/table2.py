@@ -19,6 +19,7 @@ from ..plotting.table2 import table2_image
 from ..solve import solve
 from ..tables import LABELS, METRICS, TABLE2_PAPER as PAPER, Table2Data, write_files
 from . import checks
+from .jobs import Journal, run_jobs
 from .runners import Runner, default_runner
 
 __all__ = ["LABELS", "METRICS", "PAPER", "SIZES", "Table2", "Task", "derived_seed", "run", "run_task", "tasks"]
@@ -80,11 +81,16 @@ def run(
     solvers: Sequence[str] = ("random", "saga"),
     runner: Runner | None = None,
     on_done: Callable[[], None] | None = None,
+    on_progress: Callable[[int, int, int], None] | None = None,
+    journal: str | Path | None = None,
+    resume: bool = False,
 ) -> Table2:
     instances = checks.count(instances, "instances")
     sizes = checks.sizes(sizes)
     seed, mu = checks.seed(seed), checks.fraction(mu, "mu")
     solvers = checks.solvers(solvers)
     todo = tasks(instances, sizes, seed, mu, solvers)
-    rows = (runner or default_runner()).map(run_task, todo, on_done)
+    book = None if journal is None else Journal(journal, "table2", {
+        "instances": instances, "sizes": sizes, "seed": seed, "mu": mu, "solvers": solvers}, resume)
+    rows = run_jobs(runner or default_runner(), run_task, todo, book, on_done, on_progress)
     return Table2(tuple(rows), sizes, solvers, mu, seed)

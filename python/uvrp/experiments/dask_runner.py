@@ -1,0 +1,91 @@
+"""A runner on a Dask cluster (`dask.distributed`): an existing one (`tcp://HOST:PORT`, for
+example started with `dask scheduler` and `dask worker`, or by dask-jobqueue on SLURM or PBS),
+or a `LocalCluster` of single-threaded worker processes started for the run.
+
+Tasks are pure functions of their seeds, so a cluster computes the same rows as the local pool;
+only the schedule differs. Workers must import the same `uvrp` (the same environment).
+"""
+
+from __future__ import annotations
+
+import contextlib
+import os
+import re
+from collections.abc import Callable, Iterator, Sequence
+from typing import Any, TypeVar
+
+from ..errors import UvrpError
+from . import checks
+from .runners import Outcome, run_all
+
+T = TypeVar("T")
+R = TypeVar("R")
+
+ADDRESS = re.compile(r"^(tcp|tls|ucx|inproc)://[A-Za-z0-9_.\-\[\]:]+$")
+#: How long to wait for a scheduler to answer.
+CONNECT_TIMEOUT_S = 20
+
+
+class DaskRunner:
+    def __init__(self, scheduler: str | None = None, *, local_workers: int | None = None) -> None:
+        """`scheduler`: the address of a running scheduler; None: start a LocalCluster with
+        `local_workers` single-threaded processes (default: one per core)."""
+        if scheduler is not None and (not isinstance(scheduler, str) or not ADDRESS.match(scheduler)):
+            raise UvrpError(f"--scheduler: expected an address like tcp://HOST:PORT, got {scheduler!r:.60}")
+        self.scheduler = scheduler
+        self.local_workers = (os.cpu_count() or 1) if local_workers is None else checks.count(local_workers, "workers")
+        self.slots = self.local_workers
+
+    def _client(self):
+        from distributed import Client, LocalCluster
+
+        if self.scheduler is None:
+            cluster = LocalCluster(n_workers=self.local_workers, threads_per_worker=1, processes=True,
+                                   dashboard_address=None)
+            return Client(cluster), cluster
+        try:
+            return Client(self.scheduler, timeout=CONNECT_TIMEOUT_S), None
+        except (OSError, TimeoutError) as e:
+            raise UvrpError(f"--scheduler {self.scheduler}: no Dask scheduler answered ({e})") from None
+
+    def outcomes(self, fn: Callable[[T], R], tasks: Sequence[T]) -> Iterator[Outcome]:
+        from distributed import as_completed
+
+        client, cluster = self._client()
+        try:
+            self.slots = max(1, sum(client.nthreads().values()))
+            futures = {client.submit(fn, t, pure=False): j for j, t in enumerate(tasks)}
+            try:
+                for f in as_completed(futures):
+                    if f.status == "error":
+                        yield futures[f], False, f.exception()
+                    else:
+                        yield futures[f], True, f.result()
+            finally:
+                with contextlib.suppress(Exception):
+                    client.cancel(list(futures))
+        finally:
+            with contextlib.suppress(Exception):
+                client.close()
+            if cluster is not None:
+                with contextlib.suppress(Exception):
+                    cluster.close()
+
+    def map(self, fn: Callable[[T], R], tasks: Sequence[T], on_done: Callable[[], None] | None = None) -> list[R]:
+        return run_all(self, fn, tasks, on_done)
+
+
+def runner_for(workers: int | None, scheduler: str | None, cluster: str | None) -> Any:
+    """The runner the command line asks for: a local process pool (default), a LocalCluster
+    (`cluster='local'`) or an existing cluster (`scheduler`)."""
+    from .runners import ProcessRunner
+
+    if scheduler is not None and cluster is not None:
+        raise UvrpError("--scheduler and --cluster: give one of them")
+    if scheduler is not None:
+        return DaskRunner(scheduler)
+    if cluster == "local":
+        return DaskRunner(local_workers=workers)
+    if cluster is not None:
+        raise UvrpError(f"--cluster: only 'local' is known, got {cluster!r:.40}")
+    return ProcessRunner(workers)

@@ -1,0 +1,144 @@
+"""Sweeps that survive interruption: every finished job is appended to a journal at once.
+
+The journal is a JSON-lines file: a header naming the experiment and its settings, then one line
+per finished job (its index, its task and its row), flushed to disk as it arrives, so a crash or
+Ctrl-C loses no finished job. `resume=True` reads the rows already there, refuses a journal
+written with other settings, and runs only the jobs missing (failed ones included). A failing
+job is reported with its task and does not stop the others; they all finish first.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+from collections.abc import Callable, Sequence
+from dataclasses import asdict, is_dataclass
+from pathlib import Path
+from typing import Any
+
+from ..errors import UvrpError
+from .runners import Runner
+
+JOURNAL_FORMAT = "uvrp-jobs/1"
+JOURNAL_NAME = "jobs.jsonl"
+
+
+class JobsFailed(UvrpError):
+    def __init__(self, failures: list[tuple[int, Any, BaseException]], total: int, journal: Path | None) -> None:
+        j, task, e = failures[0]
+        kept = f"; the {total - len(failures)} others are in {journal} (--resume runs the failed again)" \
+            if journal is not None else ""
+        super().__init__(f"{len(failures)} of {total} jobs failed{kept}; first: job {j} {_describe(task)}: "
+                         f"{e.__class__.__name__}: {e}")
+        self.failures = failures
+
+
+def _describe(task: Any) -> str:
+    return json.dumps(_plain(task), sort_keys=True)
+
+
+def _plain(value: Any) -> Any:
+    """JSON's view of a task or a row (tuples become lists), so that a row read back from the
+    journal and a row just computed are the same."""
+    if is_dataclass(value) and not isinstance(value, type):
+        value = asdict(value)
+    return json.loads(json.dumps(value))
+
+
+class Journal:
+    def __init__(self, directory: str | Path, experiment: str, settings: dict[str, Any], resume: bool = False) -> None:
+        self.path = Path(directory) / JOURNAL_NAME
+        self.header = {"format": JOURNAL_FORMAT, "experiment": experiment, "settings": _plain(settings)}
+        self.done: dict[int, tuple[Any, Any]] = {}
+        if resume and self.path.exists():
+            self._read()
+        else:
+            self.path.parent.mkdir(parents=True, exist_ok=True)
+            self._write_lines([self.header], mode="w")
+
+    def _read(self) -> None:
+        try:
+            lines = self.path.read_text(encoding="utf-8").splitlines()
+        except (OSError, UnicodeDecodeError) as e:
+            raise UvrpError(f"{self.path}: cannot read the journal ({e})") from None
+        records = []
+        for n, line in enumerate(lines):
+            try:
+                records.append(json.loads(line))
+            except json.JSONDecodeError:
+                if n == len(lines) - 1:  # the last line, cut short by a crash: drop it
+                    self._rewrite(lines[:-1])
+                    break
+                raise UvrpError(f"{self.path}: line {n + 1} is not JSON; not resuming from it") from None
+        if not records or records[0] != self.header:
+            found = records[0] if records else {}
+            raise UvrpError(f"{self.path}: written by {found.get('experiment', '?')} with other settings "
+                            f"({_difference(found.get('settings', {}), self.header['settings'])}); "
+                            "not mixing them: choose another -o, or drop --resume to start again")
+        for r in records[1:]:
+            self.done[int(r["job"])] = (r["task"], r["row"])
+
+    def _rewrite(self, lines: list[str]) -> None:
+        tmp = self.path.with_name(self.path.name + ".tmp")
+        tmp.write_text("".join(line + "\n" for line in lines), encoding="utf-8")
+        os.replace(tmp, self.path)
+
+    def _write_lines(self, records: list[dict[str, Any]], mode: str = "a") -> None:
+        with open(self.path, mode, encoding="utf-8") as f:
+            for r in records:
+                f.write(json.dumps(r, sort_keys=True) + "\n")
+            f.flush()
+            os.fsync(f.fileno())
+
+    def add(self, job: int, task: Any, row: Any) -> None:
+        self._write_lines([{"job": job, "task": _plain(task), "row": row}])
+
+
+def _difference(a: dict[str, Any], b: dict[str, Any]) -> str:
+    keys = sorted(set(a) | set(b))
+    diff = [f"{k}: {a.get(k)!r:.40} there, {b.get(k)!r:.40} now" for k in keys if a.get(k) != b.get(k)]
+    return "; ".join(diff[:3]) or "another experiment"
+
+
+def run_jobs(runner: Runner, fn: Callable[[Any], Any], tasks: Sequence[Any], journal: Journal | None = None,
+             on_done: Callable[[], None] | None = None,
+             on_progress: Callable[[int, int, int], None] | None = None) -> list[Any]:
+    """Every task's row, in task order, computing only those not in `journal` and appending each
+    as it finishes. `on_progress(done, failed, running)` after each job (and once at the start);
+    `on_done()` after each finished one. Raises `JobsFailed` after the others finish."""
+    rows: list[Any] = [None] * len(tasks)
+    todo = []
+    for j, task in enumerate(tasks):
+        if journal is not None and j in journal.done:
+            seen, row = journal.done[j]
+            if seen != _plain(task):
+                raise UvrpError(f"{journal.path}: job {j} there is {_describe(seen)}, now {_describe(task)}; "
+                                "not mixing them")
+            rows[j] = row
+            if on_done:
+                on_done()
+        else:
+            todo.append(j)
+    done, failures, finished = len(tasks) - len(todo), [], 0
+
+    def report() -> None:
+        if on_progress:
+            on_progress(done, len(failures), min(getattr(runner, "slots", 1), len(todo) - finished))
+
+    report()
+    for k, ok, value in runner.outcomes(fn, [tasks[j] for j in todo]):
+        j = todo[k]
+        finished += 1
+        if ok:
+            rows[j] = _plain(value)
+            if journal is not None:
+                journal.add(j, tasks[j], rows[j])
+            done += 1
+            if on_done:
+                on_done()
+        else:
+            failures.append((j, tasks[j], value))
+        report()
+    if failures:
+        raise JobsFailed(sorted(failures, key=lambda f: f[0]), len(tasks), None if journal is None else journal.path)
+    return rows
