@@ -2,7 +2,7 @@
 process pool and on a two-worker loopback cluster (a `dask scheduler` and two `dask worker`
 processes, started here), the same rows from both, and Dask's overhead per job on short jobs.
 
-    .venv/bin/python benchmarks/bench_dask.py [--instances 6] [--short-jobs 400]
+    .venv/bin/python benchmarks/bench_dask.py [--instances 8] [--short-jobs 400]
 """
 
 from __future__ import annotations
@@ -19,7 +19,7 @@ from pathlib import Path
 from uvrp.experiments import ProcessRunner, table2
 from uvrp.experiments.dask_runner import DaskRunner
 
-SIZES = ((4, 60), (5, 100))
+SIZES = ((5, 100), (8, 300))
 
 
 def _cluster(port: int) -> list[subprocess.Popen]:
@@ -50,7 +50,7 @@ def _timed(fn):
 
 def main() -> None:
     ap = argparse.ArgumentParser()
-    ap.add_argument("--instances", type=int, default=6)
+    ap.add_argument("--instances", type=int, default=8)
     ap.add_argument("--short-jobs", type=int, default=400)
     a = ap.parse_args()
     with socket.socket() as s:
