@@ -213,3 +213,25 @@ def test_a_crazyflie_that_does_not_answer_is_a_one_line_error_not_a_hang(plan, f
     finally:
         cfs.CONNECT_TIMEOUT_S = saved
     assert all(not f.commands_of("full_state") for f in fakes)
+
+
+@pytest.mark.parametrize(("change", "message"), [
+    (lambda d: d["robots"]["cf1"].update(initial_position=[10**400, 1, 0]), "robots.cf1.initial_position: must be"),
+    (lambda d: d["robots"]["cf1"].update(uri="radio://0/80/2M/E7\nE7\x1b[31m"), "robots.cf1.uri: must be"),
+    (lambda d: d["robots"]["cf1"].update(uri="radio://"), "robots.cf1.uri: must be"),
+    (lambda d: d["robots"].update({"a\nb": d["robots"].pop("cf1")}), "name must be printable"),
+])
+def test_hostile_fleet_entries_are_one_line_errors(plan, change, message):
+    p, _ = plan
+    data = fleet_dict(p, [f"radio://0/80/2M/E7E7E7E70{k}" for k in range(3)])
+    change(data)
+    with pytest.raises(UvrpError, match=message):
+        fleet_from_dict(data, p)
+
+
+def test_a_fleet_file_nested_too_deeply_is_one_line_error(tmp_path, plan):
+    from uvrp.flight import read_fleet
+
+    (tmp_path / "deep.yaml").write_text("robots: " + "[" * 5000 + "]" * 5000 + "\n")
+    with pytest.raises(UvrpError, match="not a (YAML|fleet) file"):
+        read_fleet(tmp_path / "deep.yaml", plan[0])

@@ -132,3 +132,44 @@ def test_a_killed_sweep_resumes_to_the_same_table(tmp_path):
     b = json.loads((cut / "table2.json").read_text())
     assert _without_runtimes(a["rows"]) == _without_runtimes(b["rows"])
     assert os.path.exists(cut / "table2.md")
+
+
+def test_a_journal_is_replaced_only_once_a_job_has_finished(tmp_path):
+    # A run that fails before finishing anything (here: a cluster that does not answer) must not
+    # wipe the journal of an earlier run in the same folder.
+    run_jobs(SerialRunner(), abs, [-1, -2], Journal(tmp_path, "squares", {}))
+    before = (tmp_path / "jobs.jsonl").read_text()
+    with pytest.raises(ValueError):
+        run_jobs(SerialRunner(), _always_fails, [1], Journal(tmp_path, "squares", {"other": 1}), None)
+    assert (tmp_path / "jobs.jsonl").read_text() == before
+
+
+def _always_fails(x):
+    raise ValueError("no")
+
+
+@pytest.mark.parametrize("line", ['[1, 2]', '5', '{"job": "x", "task": 1, "row": {}}', '{"job": 1, "task": 1}',
+                                  '{"job": 1, "task": 1, "row": null}', '{"job": true, "task": 1, "row": {}}'])
+def test_a_journal_line_that_is_not_a_job_record_is_refused_in_one_line(tmp_path, line):
+    run_jobs(SerialRunner(), dict, [{}], Journal(tmp_path, "dicts", {}, row_type=dict))
+    with open(tmp_path / "jobs.jsonl", "a") as f:
+        f.write(line + "\n" + '{"job": 0, "task": {}, "row": {}}\n')  # not the last line: not a crash's cut
+    with pytest.raises(UvrpError, match="line 3 is not a job record"):
+        Journal(tmp_path, "dicts", {}, resume=True, row_type=dict)
+
+
+def test_a_journal_whose_last_line_lost_its_newline_resumes_twice(tmp_path):
+    journal = Journal(tmp_path, "dicts", {})
+    run_jobs(SerialRunner(), dict, [{"a": 1}], journal)
+    path = tmp_path / "jobs.jsonl"
+    path.write_text(path.read_text().rstrip("\n"))
+    for _ in range(2):
+        rows = run_jobs(SerialRunner(), dict, [{"a": 1}, {"b": 2}], Journal(tmp_path, "dicts", {}, resume=True))
+        assert rows == [{"a": 1}, {"b": 2}]
+
+
+@pytest.mark.parametrize("address", ["tcp://host:notaport", "inproc://x", "tcp://:::", "tcp://" + "a" * 3000 + ":1",
+                                     "tcp://127.0.0.1:99999", "tcp://", "http://127.0.0.1:8786"])
+def test_a_malformed_scheduler_address_is_refused_at_once(address):
+    with pytest.raises(UvrpError, match="--scheduler: expected an address"):
+        DaskRunner(address)

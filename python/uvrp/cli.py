@@ -155,6 +155,15 @@ def _output_folder(folder: Path) -> None:
         raise UvrpError(f"-o {folder}: the folder is not writable")
 
 
+def _writable_folder(folder: Path, option: str) -> None:
+    try:
+        folder.mkdir(parents=True, exist_ok=True)
+    except OSError as e:
+        raise UvrpError(f"{option} {folder}: the folder cannot be made ({e.strerror or e})") from None
+    if not folder.is_dir() or not os.access(folder, os.W_OK):
+        raise UvrpError(f"{option} {folder}: the folder is not writable")
+
+
 def _process_age() -> float:
     """Seconds since this process started (imports and loading count against --time-limit);
     0 where /proc is not there."""
@@ -266,6 +275,7 @@ def cmd_fly(a: argparse.Namespace) -> int:
 
     log = a.log if a.log is not None else a.solution.with_suffix(".flightlog.json")
     _not_an_input(log, a.problem, a.solution, a.fleet, option="--log")
+    _writable_folder(log.parent, "--log")  # known before flying, not after
     problem = read_problem(a.problem)
     solution = read_solution(a.solution, problem)
     fleet = read_fleet(a.fleet, problem)

@@ -21,7 +21,9 @@ from .runners import Outcome, run_all
 T = TypeVar("T")
 R = TypeVar("R")
 
-ADDRESS = re.compile(r"^(tcp|tls|ucx|inproc)://[A-Za-z0-9_.\-\[\]:]+$")
+#: tcp:// or tls:// with a host name, an IPv4 address or a bracketed IPv6 one, and a port.
+ADDRESS = re.compile(r"^(tcp|tls)://([A-Za-z0-9](?:[A-Za-z0-9\-]{0,62}[A-Za-z0-9])?(?:\.[A-Za-z0-9]"
+                     r"(?:[A-Za-z0-9\-]{0,62}[A-Za-z0-9])?)*|\[[0-9A-Fa-f:.]{2,45}\]):(\d{1,5})$")
 #: How long to wait for a scheduler to answer.
 CONNECT_TIMEOUT_S = 20
 
@@ -30,8 +32,10 @@ class DaskRunner:
     def __init__(self, scheduler: str | None = None, *, local_workers: int | None = None) -> None:
         """`scheduler`: the address of a running scheduler; None: start a LocalCluster with
         `local_workers` single-threaded processes (default: one per core)."""
-        if scheduler is not None and (not isinstance(scheduler, str) or not ADDRESS.match(scheduler)):
-            raise UvrpError(f"--scheduler: expected an address like tcp://HOST:PORT, got {scheduler!r:.60}")
+        found = ADDRESS.match(scheduler) if isinstance(scheduler, str) and len(scheduler) <= 300 else None
+        if scheduler is not None and (found is None or not 1 <= int(found.group(3)) <= 65535):
+            raise UvrpError(f"--scheduler: expected an address like tcp://HOST:PORT (port 1-65535), "
+                            f"got {str(scheduler)[:60]!r}")
         self.scheduler = scheduler
         self.local_workers = (os.cpu_count() or 1) if local_workers is None else checks.count(local_workers, "workers")
         self.slots = self.local_workers
@@ -45,7 +49,7 @@ class DaskRunner:
             return Client(cluster), cluster
         try:
             return Client(self.scheduler, timeout=CONNECT_TIMEOUT_S), None
-        except (OSError, TimeoutError) as e:
+        except (OSError, TimeoutError, ValueError, UnicodeError) as e:
             raise UvrpError(f"--scheduler {self.scheduler}: no Dask scheduler answered ({e})") from None
 
     def outcomes(self, fn: Callable[[T], R], tasks: Sequence[T]) -> Iterator[Outcome]:

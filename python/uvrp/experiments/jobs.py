@@ -46,15 +46,20 @@ def _plain(value: Any) -> Any:
 
 
 class Journal:
-    def __init__(self, directory: str | Path, experiment: str, settings: dict[str, Any], resume: bool = False) -> None:
+    def __init__(self, directory: str | Path, experiment: str, settings: dict[str, Any], resume: bool = False,
+                 row_type: type | None = None) -> None:
+        """`row_type`: what every row must be (checked on resuming; None: anything)."""
         self.path = Path(directory) / JOURNAL_NAME
+        self.row_type = row_type
         self.header = {"format": JOURNAL_FORMAT, "experiment": experiment, "settings": _plain(settings)}
         self.done: dict[int, tuple[Any, Any]] = {}
-        if resume and self.path.exists():
+        # A fresh journal replaces an old one only when its first job is done: a run that fails
+        # before finishing anything (a cluster that does not answer) loses nothing on disk.
+        self._started = resume and self.path.exists()
+        if self._started:
             self._read()
-        else:
-            self.path.parent.mkdir(parents=True, exist_ok=True)
-            self._write_lines([self.header], mode="w")
+        elif self.path.is_dir():
+            raise UvrpError(f"{self.path}: is a folder, not a journal")
 
     def _read(self) -> None:
         try:
@@ -65,18 +70,31 @@ class Journal:
         for n, line in enumerate(lines):
             try:
                 records.append(json.loads(line))
-            except json.JSONDecodeError:
+            except (json.JSONDecodeError, RecursionError):
                 if n == len(lines) - 1:  # the last line, cut short by a crash: drop it
                     self._rewrite(lines[:-1])
                     break
                 raise UvrpError(f"{self.path}: line {n + 1} is not JSON; not resuming from it") from None
-        if not records or records[0] != self.header:
-            found = records[0] if records else {}
-            raise UvrpError(f"{self.path}: written by {found.get('experiment', '?')} with other settings "
-                            f"({_difference(found.get('settings', {}), self.header['settings'])}); "
-                            "not mixing them: choose another -o, or drop --resume to start again")
-        for r in records[1:]:
-            self.done[int(r["job"])] = (r["task"], r["row"])
+        if not records:
+            self._started = False  # empty: as if there were none
+            return
+        found = records[0] if isinstance(records[0], dict) else {}
+        if found != self.header:
+            settings = found.get("settings") if isinstance(found.get("settings"), dict) else {}
+            raise UvrpError(f"{self.path}: written by {found.get('experiment', 'something else')!s:.40} with other "
+                            f"settings ({_difference(settings, self.header['settings'])}); not mixing them: "
+                            "choose another -o, or drop --resume to start again")
+        for n, r in enumerate(records[1:], start=2):
+            if not (isinstance(r, dict) and set(r) == {"job", "task", "row"} and isinstance(r["job"], int)
+                    and not isinstance(r["job"], bool) and r["row"] is not None
+                    and (self.row_type is None or isinstance(r["row"], self.row_type))):
+                raise UvrpError(f"{self.path}: line {n} is not a job record; not resuming from it")
+            if r["job"] in self.done:
+                raise UvrpError(f"{self.path}: line {n}: job {r['job']} is there twice; not resuming from it")
+            self.done[r["job"]] = (r["task"], r["row"])
+        if not self.path.read_bytes().endswith(b"\n"):  # a last line without its newline
+            with open(self.path, "a", encoding="utf-8") as f:
+                f.write("\n")
 
     def _rewrite(self, lines: list[str]) -> None:
         tmp = self.path.with_name(self.path.name + ".tmp")
@@ -91,6 +109,10 @@ class Journal:
             os.fsync(f.fileno())
 
     def add(self, job: int, task: Any, row: Any) -> None:
+        if not self._started:
+            self.path.parent.mkdir(parents=True, exist_ok=True)
+            self._write_lines([self.header], mode="w")
+            self._started = True
         self._write_lines([{"job": job, "task": _plain(task), "row": row}])
 
 

@@ -76,6 +76,6 @@ def run(
              for s in solvers for j, mu in enumerate(mus) for r in range(runs)]
     book = None if journal is None else Journal(journal, "pareto", {
         "runs": runs, "mus": mus, "solvers": solvers, "drones": drones, "missions": missions,
-        "instance_seed": instance_seed, "seed": seed}, resume)
+        "instance_seed": instance_seed, "seed": seed}, resume, row_type=dict)
     rows = run_jobs(runner or default_runner(), run_one, tasks, book, on_done, on_progress)
     return Pareto(tuple(rows), solvers, mus, drones, missions, instance_seed, runs)

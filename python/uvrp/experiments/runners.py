@@ -82,8 +82,12 @@ class ProcessRunner:
                     e = f.exception()
                     yield (futures[f], True, f.result()) if e is None else (futures[f], False, e)
             except BaseException:
+                # Interrupted (SIGINT may reach this process alone, not its workers): stop the
+                # workers too, or they would run on as orphans.
                 for f in futures:
                     f.cancel()
+                for process in list((getattr(pool, "_processes", None) or {}).values()):
+                    process.terminate()
                 raise
 
     def map(self, fn: Callable[[T], R], tasks: Sequence[T], on_done: Callable[[], None] | None = None) -> list[R]:

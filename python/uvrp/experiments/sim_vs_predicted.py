@@ -182,7 +182,7 @@ def run(
              for n, m in sizes for k in range(instances) for t in range(trials)]
     book = None if journal is None else Journal(journal, "sim-vs-predicted", {
         "trials": trials, "sizes": sizes, "instances": instances, "solver": solver, "seed": seed,
-        "sim": changes}, resume)
+        "sim": changes}, resume, row_type=dict)
     rows = run_jobs(runner or default_runner(), run_trial, tasks, book, on_done, on_progress)
     return SimVsPredicted(tuple(rows), sizes, solver, trials, instances)
 

@@ -91,6 +91,7 @@ def run(
     solvers = checks.solvers(solvers)
     todo = tasks(instances, sizes, seed, mu, solvers)
     book = None if journal is None else Journal(journal, "table2", {
-        "instances": instances, "sizes": sizes, "seed": seed, "mu": mu, "solvers": solvers}, resume)
+        "instances": instances, "sizes": sizes, "seed": seed, "mu": mu, "solvers": solvers}, resume,
+        row_type=dict)
     rows = run_jobs(runner or default_runner(), run_task, todo, book, on_done, on_progress)
     return Table2(tuple(rows), sizes, solvers, mu, seed)

@@ -59,7 +59,10 @@ class Fence:
     high: tuple[float, float, float]
 
     @staticmethod
-    def around(problem: Problem, altitude_m: float, margin_m: float = 0.5) -> Fence:
+    def around(problem: Problem, altitude_m: float, margin_m: float = 1.0) -> Fence:
+        """The box around every depot, pickup and delivery, `margin_m` wider on each side (the
+        planner's formations, sidesteps and detours go beyond the points themselves) and up to
+        `margin_m` above `altitude_m`."""
         points = [d.depot for d in problem.drones] + [p for m in problem.missions for p in (m.pickup, m.delivery)]
         xs, ys = [p[0] for p in points], [p[1] for p in points]
         return Fence((min(xs) - margin_m, min(ys) - margin_m, -0.1),

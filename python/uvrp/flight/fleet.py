@@ -16,6 +16,7 @@ where the plan does not expect it. Other keys (`type`, `robot_types`, `all`, ...
 from __future__ import annotations
 
 import math
+import re
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -25,6 +26,9 @@ from ..model import Problem
 #: How far (in the plane) a robot's initial position may be from its drone's depot.
 DEPOT_TOLERANCE_M = 0.1
 URI_SCHEMES = ("radio://", "usb://", "udp://")
+#: radio://DONGLE/CHANNEL/RATE[/ADDRESS], usb://N, udp://HOST:PORT.
+URI = re.compile(r"^(radio://\d{1,2}/\d{1,3}/(250K|1M|2M)(/[0-9A-Fa-f]{1,10})?|usb://\d{1,2}"
+                 r"|udp://[A-Za-z0-9.\-]{1,253}:\d{1,5})$")
 
 
 @dataclass(frozen=True)
@@ -57,6 +61,8 @@ def read_fleet(path: str | Path, problem: Problem) -> Fleet:
         data = yaml.safe_load(text)
     except yaml.YAMLError as e:
         raise UvrpError(f"{path}: not a YAML file ({str(e).splitlines()[0]})") from None
+    except RecursionError:
+        raise UvrpError(f"{path}: not a fleet file (nested too deeply)") from None
     return fleet_from_dict(data, problem, str(path))
 
 
@@ -78,7 +84,8 @@ def fleet_from_dict(data: object, problem: Problem, where: str = "fleet") -> Fle
                 if math.dist(d.depot, r.initial_position[:2]) <= DEPOT_TOLERANCE_M]
         if len(near) != 1:
             what = "no depot" if not near else f"{len(near)} depots"
-            raise UvrpError(f"{where}: robots.{r.name}.initial_position {list(r.initial_position)}: {what} within "
+            raise UvrpError(f"{where}: robots.{r.name}.initial_position {[round(c, 3) for c in r.initial_position]}: "
+                            f"{what} within "
                             f"{DEPOT_TOLERANCE_M} m (each robot must stand on its drone's depot)")
         k = near[0]
         if by_drone[k] is not None:
@@ -89,6 +96,8 @@ def fleet_from_dict(data: object, problem: Problem, where: str = "fleet") -> Fle
 
 
 def _robot(name: object, entry: object, where: str) -> Robot | None:
+    if not isinstance(name, (str, int)) or not str(name).isprintable() or len(str(name)) > 100:
+        raise UvrpError(f"{where}: robots: a robot's name must be printable text, got {str(name)!r:.60}")
     field = f"{where}: robots.{name}"
     if not isinstance(entry, dict):
         raise UvrpError(f"{field}: must be a mapping with uri and initial_position")
@@ -98,10 +107,19 @@ def _robot(name: object, entry: object, where: str) -> Robot | None:
     if not enabled:
         return None
     uri = entry.get("uri")
-    if not isinstance(uri, str) or not uri.startswith(URI_SCHEMES) or len(uri) > 200:
-        raise UvrpError(f"{field}.uri: must be a Crazyflie URI ({', '.join(URI_SCHEMES)}...), got {uri!r:.60}")
+    if not isinstance(uri, str) or len(uri) > 300 or not URI.match(uri):
+        raise UvrpError(f"{field}.uri: must be a Crazyflie URI (radio://0/80/2M/E7E7E7E701, usb://0 or "
+                        f"udp://HOST:PORT), got {uri!r:.60}")
     position = entry.get("initial_position")
-    if (not isinstance(position, list) or len(position) != 3
-            or not all(isinstance(c, (int, float)) and not isinstance(c, bool) and math.isfinite(c) for c in position)):
-        raise UvrpError(f"{field}.initial_position: must be [x, y, z] in metres, got {position!r:.60}")
+    if not isinstance(position, list) or len(position) != 3 or not all(_finite(c) for c in position):
+        raise UvrpError(f"{field}.initial_position: must be [x, y, z] in metres, got {str(position)[:60]!r}")
     return Robot(str(name), uri, (float(position[0]), float(position[1]), float(position[2])))
+
+
+def _finite(c: object) -> bool:
+    if isinstance(c, bool) or not isinstance(c, (int, float)):
+        return False
+    try:
+        return math.isfinite(float(c))
+    except OverflowError:  # an integer too large for a float
+        return False
