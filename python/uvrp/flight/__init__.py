@@ -65,5 +65,9 @@ def fly(problem: Problem, solution: Solution, fleet: Fleet, *, dry_run: bool = F
         check_conditions(problem, air)  # refuse before connecting to anything
         world = CrazyflieWorld(fleet, problem, cfg.dt, fence, cf_params.RADIUS_M, air.clearance_m,
                                None if cache_dir is None else str(cache_dir))
-    result = simulate(problem, solution, cfg, seed=seed, progress=progress, world=world)
+    try:
+        result = simulate(problem, solution, cfg, seed=seed, progress=progress, world=world)
+    except BaseException:
+        world.close()  # refused before the flight loop began: links still open (closing again is a no-op)
+        raise
     return FlightResult(result.report, world.commands, result.log)

@@ -14,6 +14,7 @@ checked against the geofence; a drone whose estimates stop for `LINK_TIMEOUT_S` 
 cflib reports lost) ends the flight. However the flight ends (done, a fence crossed, a link
 lost, Ctrl-C, any error), `close()` lands every drone it can still reach (`landing`) and cuts
 its motors; a Crazyflie that hears nothing cuts its own motors after its commander timeout.
+Ctrl-C is taken at the start of a control step, never inside cflib (`_catch_ctrl_c`).
 """
 
 from __future__ import annotations
@@ -173,6 +174,9 @@ class DryRunWorld(_Streaming):
         return self._pos.copy()
 
     def close(self) -> None:
+        if getattr(self, "_closed", False):
+            return
+        self._closed = True
         t = self._steps * self.dt
         for k in range(len(self._pos)):
             self.commands.add(k, t, "stop")
@@ -198,6 +202,7 @@ class CrazyflieWorld(_Streaming):
 
         cflib.crtp.init_drivers()
         udplink.install()
+        self._catch_ctrl_c()
         self.fleet, self.ground_m, self.clearance_m = fleet, ground_m, clearance_m
         self._index = {r.uri: k for k, r in enumerate(fleet.robots)}
         self._lock = threading.Lock()
@@ -208,7 +213,11 @@ class CrazyflieWorld(_Streaming):
         self._links: dict[int, object] = {}
         self._logs: list[object] = []
         self._swarm = Swarm([r.uri for r in fleet.robots], factory=CachedCfFactory(rw_cache=cache_dir))
-        self._connect()
+        try:
+            self._connect()
+        except BaseException:
+            self._release_ctrl_c()
+            raise
         try:
             self._swarm.parallel_safe(self._prepare)
             self._wait_for_estimates()
@@ -216,9 +225,35 @@ class CrazyflieWorld(_Streaming):
             if low:
                 raise UvrpError("; ".join(f"drones[{k}] ({fleet.uri(k)}): battery {v:.2f} V, below {MIN_BATTERY_V} V"
                                           for k, v in low) + ": not taking off")
+            self._check_interrupt()
         except BaseException:
             self._disconnect()
+            self._release_ctrl_c()
             raise
+
+    # -- Ctrl-C, taken at the start of a control step --------------------------------------
+
+    def _catch_ctrl_c(self) -> None:
+        """Ctrl-C becomes a flag that the next control step turns into KeyboardInterrupt. Raised
+        at whatever point the main thread happens to be, it could leave one of cflib's locks
+        held (a send interrupted half-way), and the landing that follows would wait on it."""
+        self._interrupted = False
+        self._previous_handler = None
+        if threading.current_thread() is threading.main_thread():
+            self._previous_handler = signal.signal(signal.SIGINT, self._on_ctrl_c)
+
+    def _on_ctrl_c(self, signum, frame) -> None:
+        self._interrupted = True
+
+    def _check_interrupt(self) -> None:
+        if self._interrupted:
+            self._interrupted = False
+            raise KeyboardInterrupt
+
+    def _release_ctrl_c(self) -> None:
+        if self._previous_handler is not None:
+            signal.signal(signal.SIGINT, self._previous_handler)
+            self._previous_handler = None
 
     # -- setting up (in parallel, one thread per Crazyflie) ----------------------------------
 
@@ -287,6 +322,7 @@ class CrazyflieWorld(_Streaming):
     # -- the flight loop's world interface ---------------------------------------------------
 
     def follow(self, setpoints: np.ndarray, velocities: np.ndarray) -> None:
+        self._check_interrupt()
         self._check_links()
         self._check_fence(setpoints, "setpoint")
         self._check_fence(self.positions(), "estimate")
@@ -321,17 +357,18 @@ class CrazyflieWorld(_Streaming):
 
     def close(self) -> None:
         """Lands every drone still reachable and cuts its motors, then disconnects. Ctrl-C is
-        held off meanwhile (an interrupted landing would leave drones in the air)."""
-        main = threading.current_thread() is threading.main_thread()
-        previous = signal.signal(signal.SIGINT, signal.SIG_IGN) if main else None
+        only noted meanwhile (an interrupted landing would leave drones in the air). Closing
+        twice does nothing the second time."""
+        if getattr(self, "_closed", False):
+            return
+        self._closed = True
         try:
             with self._lock:
                 reachable = {k: scf for k, scf in self._links.items() if k not in self._lost}
             self._land(reachable)
         finally:
             self._disconnect()
-            if main:
-                signal.signal(signal.SIGINT, previous)
+            self._release_ctrl_c()
 
     def _land(self, links: dict[int, object]) -> None:
         if not links:
