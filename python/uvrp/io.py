@@ -28,22 +28,29 @@ MAX_DEPTH = 64
 MAX_FILE_BYTES = 64_000_000
 
 
-def load_json(path: str | os.PathLike[str], err: type[UvrpError] = UvrpError) -> Any:
-    """Reads a JSON file that is strict JSON (no NaN or Infinity, which Python's parser would
-    accept) and sane: nested at most `MAX_DEPTH` deep, every number a finite float."""
+def read_text(path: str | os.PathLike[str]) -> str:
+    """A UTF-8 text file's contents, at most `MAX_FILE_BYTES` (so /dev/zero or a huge file cannot
+    fill memory); one-line errors for a missing file, a folder, or bytes that are not text."""
     path = Path(path)
     try:
         with open(path, "rb") as f:
-            raw = f.read(MAX_FILE_BYTES + 1)  # a cap, so /dev/zero or a huge file cannot fill memory
+            raw = f.read(MAX_FILE_BYTES + 1)
         if len(raw) > MAX_FILE_BYTES:
             raise UvrpError(f"{path}: larger than {MAX_FILE_BYTES // 1_000_000} MB, more than uvrp reads")
-        text = raw.decode("utf-8")
+        return raw.decode("utf-8")
     except FileNotFoundError:
         raise UvrpError(f"{path}: no such file") from None
     except IsADirectoryError:
         raise UvrpError(f"{path}: is a directory, not a file") from None
     except (OSError, UnicodeDecodeError) as e:
         raise UvrpError(f"{path}: cannot be read ({e})") from None
+
+
+def load_json(path: str | os.PathLike[str], err: type[UvrpError] = UvrpError) -> Any:
+    """Reads a JSON file that is strict JSON (no NaN or Infinity, which Python's parser would
+    accept) and sane: nested at most `MAX_DEPTH` deep, every number a finite float."""
+    path = Path(path)
+    text = read_text(path)
     _check_depth(text, path)
     try:
         data = json.loads(text)

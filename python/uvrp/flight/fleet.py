@@ -52,11 +52,10 @@ def read_fleet(path: str | Path, problem: Problem) -> Fleet:
     errors name the robot or drone at fault."""
     import yaml
 
+    from ..io import read_text
+
     path = Path(path)
-    try:
-        text = path.read_text(encoding="utf-8")
-    except (OSError, UnicodeDecodeError) as e:
-        raise UvrpError(f"{path}: cannot read the fleet file ({e.__class__.__name__}: {e})") from None
+    text = read_text(path)
     try:
         data = yaml.safe_load(text)
     except yaml.YAMLError as e:
