@@ -66,7 +66,7 @@ class SimConfig:
                   "margin_m": (0.0, 1.0), "safety_m": (0.01, 10.0), "formation_m": (0.0, 10.0),
                   "altitude_m": (0.05, 10.0), "glide_m": (0.0, 100.0), "step_m": (0.01, 10.0),
                   "watchdog_s": (1.0, 3600.0), "log_rate_hz": (0.1, 1000.0), "max_time_s": (0.0, MAX_SIM_TIME_S)}
-        if self.dynamics not in MARGIN_M:
+        if not isinstance(self.dynamics, str) or self.dynamics not in MARGIN_M:
             raise UvrpError(f"SimConfig.dynamics: must be one of {', '.join(MARGIN_M)}, got {self.dynamics!r:.40}")
         for name, (lo, hi) in ranges.items():
             value = getattr(self, name)
