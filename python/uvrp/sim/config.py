@@ -10,8 +10,9 @@ from ..errors import UvrpError
 from . import crazyflie
 
 #: The margin for each kind of dynamics: the single integrator tracks exactly (a centimetre for
-#: rounding); the quadrotor's is twice its largest tracking error measured on the paper table's
-#: sizes (benchmarks/bench_quadrotor.py, RESULTS.md), rounded up.
+#: rounding); the quadrotor's was chosen as twice its largest tracking error on the paper table's
+#: sizes (seeds 1000-1009 of benchmarks/bench_quadrotor.py), rounded up, but fresh seeds show
+#: larger errors (96 mm, RESULTS.md): it does not yet cover every flight.
 MARGIN_M = {"integrator": 0.01, "quadrotor": 0.15}
 #: The cruise altitude for each kind of dynamics: the quadrotor's larger clearance needs room for
 #: the three levels, each a clearance apart (`coordination.safety.Airspace`).
