@@ -2,7 +2,7 @@
 each with the best plan found by long runs so far, so that every change to a solver is measured
 against them (as PyVRP tracks its benchmark instances).
 
-    .venv/bin/python benchmarks/bench_known.py [--solver lns] [--seconds 5]      # J / best-known
+    .venv/bin/python benchmarks/bench_known.py [--solver lns] [--seconds 5] [--params JSON]  # J / best-known
     .venv/bin/python benchmarks/bench_known.py --make --seconds 120 --runs 2     # (re)build the set
     .venv/bin/python benchmarks/bench_known.py --seconds 60 --update             # keep what beats it
 
@@ -14,6 +14,7 @@ uvrp's evaluation, which also validates it).
 from __future__ import annotations
 
 import argparse
+import json
 import statistics
 import sys
 from pathlib import Path
@@ -27,14 +28,14 @@ def name(n: int, m: int, seed: int) -> str:
     return f"paper-{n}x{m}-s{seed}"
 
 
-def run(job: tuple[int, int, int, str, float, int]) -> dict:
+def run(job: tuple[int, int, int, str, float, int, dict]) -> dict:
     import uvrp
     from uvrp.io import read_problem
 
-    n, m, seed, solver, seconds, run_seed = job
+    n, m, seed, solver, seconds, run_seed, extra = job
     p = read_problem(HERE / f"{name(n, m, seed)}.json") if (HERE / f"{name(n, m, seed)}.json").exists() \
         else uvrp.generate("paper", n, m, seed)
-    params = {"threads": 1} if solver == "lns" else None
+    params = {"threads": 1, **extra} if solver == "lns" else None
     r = uvrp.solve(p, solver, seed=run_seed, time_limit=seconds, params=params)
     return {"name": name(n, m, seed), "cost": uvrp.evaluate(p, r.solution).objective.cost, "gap": r.gap,
             "order": list(r.solution.order), "drones": [list(g) for g in r.solution.drones]}
@@ -69,18 +70,22 @@ def main() -> None:
     ap.add_argument("--workers", type=int, default=2)
     ap.add_argument("--make", action="store_true")
     ap.add_argument("--update", action="store_true")
+    ap.add_argument("--only", nargs="+", help="instance names to run (default: the whole set)")
+    ap.add_argument("--params", type=json.loads, default={}, help='lns parameters as JSON, e.g. \'{"strings": false}\'')
     a = ap.parse_args()
     if a.make:
         HERE.mkdir(exist_ok=True)
         for n, m, seed in SET:
             write_problem(HERE / f"{name(n, m, seed)}.json", uvrp.generate("paper", n, m, seed))
-    jobs = [(n, m, seed, a.solver, a.seconds, r) for n, m, seed in SET for r in range(a.runs)]
+    chosen = [(n, m, seed) for n, m, seed in SET if not a.only or name(n, m, seed) in a.only]
+    jobs = [(n, m, seed, a.solver, a.seconds, r, a.params) for n, m, seed in chosen for r in range(a.runs)]
     rows = ProcessRunner(a.workers).map(run, jobs)
-    print(f"{a.solver}, {a.seconds:g} s, one thread, {a.runs} run(s) per instance; J / best-known J (mu 0.2)")
+    print(f"{a.solver} {json.dumps(a.params) if a.params else ''}, {a.seconds:g} s, one thread, {a.runs} run(s) "
+          f"per instance; J / best-known J (mu 0.2)")
     print("| instance | best-known J | J (best of runs) | ratio | gap to bound |")
     print("|---|---|---|---|---|")
     ratios = []
-    for n, m, seed in SET:
+    for n, m, seed in chosen:
         key = name(n, m, seed)
         mine = min((r for r in rows if r["name"] == key), key=lambda r: r["cost"])
         known = _best(key)

@@ -11,6 +11,9 @@ mu = 0.2 it has the makespan, which OR-Tools expresses with a time dimension's g
 Install the peers first: `.venv/bin/pip install -e '.[peers]'` (PyVRP; OR-Tools is a dependency).
 
     .venv/bin/python benchmarks/bench_peers.py [--instances 3] [--sizes 4,60 8,100 20,300] [--budgets 2 10]
+        [--mus 1 0.2]
+
+OR-Tools may find no first plan within a short time on a busy machine; the table says so.
 """
 
 from __future__ import annotations
@@ -105,6 +108,8 @@ def ortools_plan(p, seconds: float, mu: float):
     params.local_search_metaheuristic = routing_enums_pb2.LocalSearchMetaheuristic.GUIDED_LOCAL_SEARCH
     params.time_limit.FromMilliseconds(round(1000 * seconds))
     found = routing.SolveWithParameters(params)
+    if found is None:
+        return None  # no first plan within the time
     routes = []
     for k in range(n):
         route, index = [], found.Value(routing.NextVar(routing.Start(k)))
@@ -130,7 +135,7 @@ def job(args: tuple[int, int, int, float, float]) -> dict:
     if mu == 1.0:
         plans["pyvrp"] = pyvrp_plan(p, seconds, seed)
     return {"size": f"{n},{m}", "seed": seed, "mu": mu, "seconds": seconds,
-            **{name: uvrp.evaluate(p, s, mu).objective.cost for name, s in plans.items()}}
+            **{name: None if s is None else uvrp.evaluate(p, s, mu).objective.cost for name, s in plans.items()}}
 
 
 def main() -> None:
@@ -141,27 +146,35 @@ def main() -> None:
     ap.add_argument("--sizes", nargs="+", default=["4,60", "8,100", "20,300"])
     ap.add_argument("--budgets", nargs="+", type=float, default=[2.0, 10.0])
     ap.add_argument("--workers", type=int, default=2)
+    ap.add_argument("--mus", nargs="+", type=float, default=[1.0, 0.2], choices=[1.0, 0.2])
     a = ap.parse_args()
     sizes = [tuple(map(int, s.split(","))) for s in a.sizes]
-    jobs = [(n, m, FIRST_SEED + k, 1.0, t) for n, m in sizes for k in range(a.instances) for t in a.budgets]
-    jobs += [(n, m, FIRST_SEED + k, 0.2, max(a.budgets)) for n, m in sizes for k in range(a.instances)]
+    jobs = [(n, m, FIRST_SEED + k, 1.0, t) for n, m in sizes for k in range(a.instances) for t in a.budgets
+            if 1.0 in a.mus]
+    jobs += [(n, m, FIRST_SEED + k, 0.2, max(a.budgets)) for n, m in sizes for k in range(a.instances)
+             if 0.2 in a.mus]
     rows = ProcessRunner(a.workers).map(job, jobs)
     print(f"{a.instances} one-drone paper-preset instances per size (seeds {FIRST_SEED}...), one thread per "
           "solver, equal wall time; J from uvrp's evaluation; ratios per instance, mean [min, max]")
     print("| mu | size | time (s) | lns / PyVRP | lns / OR-Tools | PyVRP best of 3 |")
     print("|---|---|---|---|---|---|")
-    for mu in (1.0, 0.2):
+    for mu in a.mus:
         for n, m in sizes:
             for t in (a.budgets if mu == 1.0 else [max(a.budgets)]):
                 rs = [r for r in rows if r["mu"] == mu and r["size"] == f"{n},{m}" and r["seconds"] == t]
-                vs_or = [r["lns"] / r["ortools"] for r in rs]
-                cell = lambda xs: f"{statistics.mean(xs):.3f} [{min(xs):.3f}, {max(xs):.3f}]"  # noqa: E731
+                vs_or = [r["lns"] / r["ortools"] for r in rs if r["ortools"] is not None]
+                missing = len(rs) - len(vs_or)
+
+                def cell(xs, missing=0):
+                    text = f"{statistics.mean(xs):.3f} [{min(xs):.3f}, {max(xs):.3f}]" if xs else "-"
+                    return text + (f" ({missing} without a plan)" if missing else "")
+
                 if mu == 1.0:
                     vs_pv = [r["lns"] / r["pyvrp"] for r in rs]
-                    best = sum(r["pyvrp"] <= min(r["lns"], r["ortools"]) + 1e-9 for r in rs)
-                    print(f"| {mu:g} | ({n},{m}) | {t:g} | {cell(vs_pv)} | {cell(vs_or)} | {best}/{len(rs)} |")
+                    best = sum(r["pyvrp"] <= min(r["lns"], r["ortools"] or math.inf) + 1e-9 for r in rs)
+                    print(f"| {mu:g} | ({n},{m}) | {t:g} | {cell(vs_pv)} | {cell(vs_or, missing)} | {best}/{len(rs)} |")
                 else:
-                    print(f"| {mu:g} | ({n},{m}) | {t:g} | - | {cell(vs_or)} | - |")
+                    print(f"| {mu:g} | ({n},{m}) | {t:g} | - | {cell(vs_or, missing)} | - |")
     print(f"\ncommand: {' '.join([sys.executable, *sys.argv])}")
 
 

@@ -7,9 +7,17 @@
 //! - change one drone of a group, exchange two drones between two missions;
 //! - relocate a mission and give it the earliest-arriving group at its new place; regroup a
 //!   short window of positions with the earliest-arriving groups;
-//! - ruin and recreate: remove 2..=`ruin_size` missions (random ones, or a mission and its
-//!   nearest neighbours by pickup), and reinsert each, in random order, at the best of up to
-//!   `ruin_candidates` positions with its earliest-arriving group there.
+//! - granular moves (as routing local search restricts moves to near neighbours): a mission
+//!   moved right after one of its `predecessors` (the missions whose deliveries are nearest its
+//!   pickup) with that mission's drones; swapped with the mission its predecessor's drone flies
+//!   next; 2-opt* between the routes of the two drones (their tails exchanged), where the one
+//!   order allows it as it stands;
+//! - ruin and recreate: remove 2..=`ruin_size` missions (random ones; a mission and its nearest
+//!   neighbours by pickup; strings along drones' routes, as in SISR; or a run of the critical
+//!   path, the chain of waits that sets `J_time`), and reinsert each (in random order, or larger
+//!   groups first) at the best of: right after each of its nearest predecessors with their
+//!   drones or the earliest-arriving ones, and `ruin_candidates / 2` random positions with the
+//!   earliest-arriving group there.
 //!
 //! Every move is evaluated exactly but incrementally (see [`super::plan`]) and abandoned as
 //! soon as its `J` surely exceeds the Metropolis threshold, which is drawn before the move.
@@ -28,7 +36,7 @@
 use super::plan::{earliest_start_plan, Incremental, Plan, Regroup};
 use super::sampling::seeded;
 use super::{within, Limits, Observer, Progress, SolveOutput, REPORT_INTERVAL};
-use crate::evaluate::Cost;
+use crate::evaluate::{Cost, Nothing, Recorder, Walk};
 use crate::problem::{distance, Problem};
 use crate::solution::Solution;
 use rand::seq::{IndexedRandom, SliceRandom};
@@ -56,6 +64,15 @@ pub struct LnsParams {
     pub ruin_rate: f64,
     /// Longest run of positions one regroup move gives the earliest-arriving drones.
     pub regroup_window: usize,
+    /// Nearest predecessors (missions whose deliveries are nearest its pickup) after which a
+    /// removed mission is tried back, each with their drones and with the earliest-arriving
+    /// ones, besides half of `ruin_candidates` random positions; 0: only `ruin_candidates`
+    /// random positions, in random order (the recreate as first written).
+    pub predecessors: usize,
+    /// Whether some ruins remove strings along drones' routes (SISR).
+    pub strings: bool,
+    /// Whether some ruins remove a run of the critical path (the chain of waits that sets `J_time`).
+    pub critical: bool,
 }
 
 impl Default for LnsParams {
@@ -71,6 +88,9 @@ impl Default for LnsParams {
             ruin_candidates: 16,
             ruin_rate: 0.01,
             regroup_window: 8,
+            predecessors: 8,
+            strings: true,
+            critical: true,
         }
     }
 }
@@ -83,6 +103,7 @@ impl LnsParams {
         within("ruin_size", self.ruin_size, 2, 1000)?;
         within("ruin_candidates", self.ruin_candidates, 1, 100_000)?;
         within("regroup_window", self.regroup_window, 1, 1_000_000)?;
+        within("predecessors", self.predecessors, 0, 1000)?;
         if self.sync_every == 0 {
             return Err("sync_every: must be at least 1".into());
         }
@@ -114,18 +135,24 @@ enum Move {
     ExchangeDrones,
     RelocateRegroup,
     RegroupWindow,
+    RelocateNear,
+    SwapNear,
+    TailsNear,
     RuinRecreate,
 }
 
 /// Weights of the small moves; ruin-and-recreate (costly, but it escapes local optima) has
 /// its own rate.
-const MOVES: [(Move, u32); 6] = [
+const MOVES: [(Move, u32); 9] = [
     (Move::Relocate, 30),
     (Move::Swap, 12),
     (Move::ChangeDrone, 20),
     (Move::ExchangeDrones, 15),
     (Move::RelocateRegroup, 12),
     (Move::RegroupWindow, 6),
+    (Move::RelocateNear, 30),
+    (Move::SwapNear, 12),
+    (Move::TailsNear, 12),
 ];
 
 /// What the chains share while they run.
@@ -172,9 +199,12 @@ struct Chain<'p> {
     pos: Vec<usize>,
     slot_mission: Vec<usize>,
     neighbours: &'p [Vec<usize>],
+    /// Per mission, the missions whose deliveries are nearest its pickup.
+    predecessors: &'p [Vec<usize>],
     scale: f64,
     params: &'p LnsParams,
     saved: Vec<u32>,
+    saved_groups: Vec<u32>,
     mu: f64,
 }
 
@@ -263,15 +293,20 @@ impl<'p> Chain<'p> {
             Move::ExchangeDrones => self.exchange_drones(threshold),
             Move::RelocateRegroup => self.relocate(threshold, true),
             Move::RegroupWindow => self.regroup_window(threshold),
+            Move::RelocateNear => self.relocate_near(threshold),
+            Move::SwapNear => self.swap_near(threshold),
+            Move::TailsNear => self.tails_near(threshold),
             Move::RuinRecreate => self.ruin_recreate(threshold, shared),
         }
         matches!(chosen, Move::RuinRecreate)
     }
 
     fn small_move(&mut self) -> Move {
-        let total: u32 = MOVES.iter().map(|m| m.1).sum();
+        // Without predecessors the granular moves have no neighbours to work with.
+        let moves = if self.params.predecessors > 0 { &MOVES[..] } else { &MOVES[..6] };
+        let total: u32 = moves.iter().map(|m| m.1).sum();
         let mut r = self.rng.random_range(0..total);
-        for &(mv, w) in &MOVES {
+        for &(mv, w) in moves {
             if r < w {
                 return mv;
             }
@@ -407,15 +442,131 @@ impl<'p> Chain<'p> {
         }
     }
 
+    /// A random mission and one of its nearest predecessors (`None` when it has none).
+    fn near_pair(&mut self) -> Option<(usize, usize)> {
+        let m = self.current.order.len();
+        let i = self.current.order[self.rng.random_range(0..m)];
+        let j = *self.predecessors[i].choose(&mut self.rng)?;
+        Some((i, j))
+    }
+
+    /// Moves a mission right after one of its nearest predecessors, with that mission's drones
+    /// (`inherit`): the granular relocate of routing local search, on the plan's one order.
+    fn relocate_near(&mut self, threshold: f64) {
+        let Some((i, j)) = self.near_pair() else { return };
+        let (a, pj) = (self.pos[i], self.pos[j]);
+        let b = if pj < a { pj + 1 } else { pj };
+        let (lo, hi) = self.group_range(i);
+        self.saved_groups.clear();
+        self.saved_groups.extend_from_slice(&self.current.groups[lo..hi]);
+        move_within(&mut self.current.order, a, b);
+        let mut groups = std::mem::take(&mut self.current.groups);
+        self.inherit(i, j, &mut groups);
+        self.current.groups = groups;
+        if self.try_commit(a.min(b), threshold, Regroup::NONE) {
+            self.reposition(a.min(b), a.max(b));
+        } else {
+            move_within(&mut self.current.order, b, a);
+            self.current.groups[lo..hi].copy_from_slice(&self.saved_groups);
+        }
+    }
+
+    /// Swaps a mission with the mission its predecessor's drone flies next (positions and, for
+    /// equal group sizes, drones): the mission then follows its predecessor on that route.
+    fn swap_near(&mut self, threshold: f64) {
+        let Some((i, j)) = self.near_pair() else { return };
+        let (jlo, jhi) = self.group_range(j);
+        let k = self.current.groups[self.rng.random_range(jlo..jhi)];
+        let Some(next) = self.current.order[self.pos[j] + 1..].iter().copied().find(|&x| {
+            let (lo, hi) = self.group_range(x);
+            self.current.groups[lo..hi].contains(&k)
+        }) else {
+            return;
+        };
+        if next == i {
+            return;
+        }
+        let ((ilo, ihi), (nlo, nhi)) = (self.group_range(i), self.group_range(next));
+        let (a, b) = (self.pos[i], self.pos[next]);
+        self.current.order.swap(a, b);
+        let same = ihi - ilo == nhi - nlo;
+        if same {
+            for t in 0..ihi - ilo {
+                self.current.groups.swap(ilo + t, nlo + t);
+            }
+        }
+        if self.try_commit(a.min(b), threshold, Regroup::NONE) {
+            self.reposition(a.min(b), a.max(b));
+        } else {
+            self.current.order.swap(a, b);
+            if same {
+                for t in 0..ihi - ilo {
+                    self.current.groups.swap(ilo + t, nlo + t);
+                }
+            }
+        }
+    }
+
+    /// 2-opt* between two drones' routes: a mission `i` (drone `b`) and a near predecessor `j`
+    /// (drone `a`); `a` flies `j` then `i` and the rest of `b`'s route, `b` takes the rest of
+    /// `a`'s. Only when the one order allows it as it stands (every mission of each new route in
+    /// order), and no mission of a tail already has the other drone.
+    fn tails_near(&mut self, threshold: f64) {
+        let Some((i, j)) = self.near_pair() else { return };
+        let (ilo, ihi) = self.group_range(i);
+        let (jlo, jhi) = self.group_range(j);
+        let b = self.current.groups[self.rng.random_range(ilo..ihi)];
+        let a = self.current.groups[self.rng.random_range(jlo..jhi)];
+        if a == b || self.pos[j] >= self.pos[i] {
+            return;
+        }
+        let flies = |x: usize, k: u32, g: &[u32], o: &[usize]| g[o[x]..o[x + 1]].contains(&k);
+        let offsets = self.p.offsets();
+        let order = &self.current.order;
+        let groups = &self.current.groups;
+        // b's missions before i must all come before a's missions after j.
+        let b_head_last = order[..self.pos[i]].iter().rposition(|&x| flies(x, b, groups, offsets));
+        let a_tail: Vec<usize> = order[self.pos[j] + 1..].iter().copied().filter(|&x| flies(x, a, groups, offsets)).collect();
+        let b_tail: Vec<usize> = order[self.pos[i]..].iter().copied().filter(|&x| flies(x, b, groups, offsets)).collect();
+        if let (Some(h), Some(&first)) = (b_head_last, a_tail.first()) {
+            if h > self.pos[first] {
+                return;
+            }
+        }
+        if a_tail.iter().any(|&x| flies(x, b, groups, offsets)) || b_tail.iter().any(|&x| flies(x, a, groups, offsets)) {
+            return;
+        }
+        let from = self.pos[i].min(a_tail.first().map_or(usize::MAX, |&x| self.pos[x]));
+        let swap_drone = |groups: &mut [u32], tail: &[usize], from: u32, to: u32| {
+            for &x in tail {
+                for d in &mut groups[offsets[x]..offsets[x + 1]] {
+                    if *d == from {
+                        *d = to;
+                    }
+                }
+            }
+        };
+        swap_drone(&mut self.current.groups, &a_tail, a, b);
+        swap_drone(&mut self.current.groups, &b_tail, b, a);
+        if !self.try_commit(from, threshold, Regroup::NONE) {
+            swap_drone(&mut self.current.groups, &a_tail, b, a);
+            swap_drone(&mut self.current.groups, &b_tail, a, b);
+        }
+    }
+
     fn ruin_recreate(&mut self, threshold: f64, shared: &Shared) {
         let p = self.p;
         let m = self.current.order.len();
         let q = self.rng.random_range(2..=self.params.ruin_size.min(m));
-        let removed: Vec<usize> = if self.rng.random_bool(0.5) {
-            self.current.order.choose_multiple(&mut self.rng, q).copied().collect()
-        } else {
-            let seed = self.rng.random_range(0..m);
-            std::iter::once(seed).chain(self.neighbours[seed].iter().copied()).take(q).collect()
+        let kinds = 2 + u32::from(self.params.strings) + u32::from(self.params.critical);
+        let removed = match self.rng.random_range(0..kinds) {
+            0 => self.current.order.choose_multiple(&mut self.rng, q).copied().collect(),
+            1 => {
+                let seed = self.rng.random_range(0..m);
+                std::iter::once(seed).chain(self.neighbours[seed].iter().copied()).take(q).collect()
+            }
+            2 if self.params.strings => self.strings(q),
+            _ => self.critical(q),
         };
         let mut trial = self.current.clone();
         let mut gone = vec![false; p.num_missions()];
@@ -424,43 +575,214 @@ impl<'p> Chain<'p> {
         }
         trial.order.retain(|&i| !gone[i]);
         self.inc.rebuild(p, &mut trial);
+        // Where each mission stands in `trial.order` (stale for those not yet back).
+        let mut at_of = vec![usize::MAX; p.num_missions()];
+        for (at, &i) in trial.order.iter().enumerate() {
+            at_of[i] = at;
+        }
         let mut todo = removed;
         todo.shuffle(&mut self.rng);
-        let mut positions = Vec::new();
+        if self.params.predecessors > 0 && self.rng.random_bool(0.5) {
+            // Larger groups first: they are the hardest to fit once the others are back.
+            todo.sort_by_key(|&i| std::cmp::Reverse(p.required(i)));
+        }
+        let mut candidates: Vec<(usize, Option<usize>)> = Vec::new();
+        let mut saved: Vec<u32> = Vec::new();
         for &i in &todo {
             let len = trial.order.len();
-            positions.clear();
-            if len < self.params.ruin_candidates {
-                positions.extend(0..=len);
-            } else {
-                positions.extend((0..self.params.ruin_candidates).map(|_| self.rng.random_range(0..=len)));
-                positions.sort_unstable();
-                positions.dedup();
-            }
-            let mut best = (f64::INFINITY, usize::MAX);
-            for (tried, &at) in positions.iter().enumerate() {
+            let (lo, hi) = self.group_range(i);
+            self.candidates(i, len, &gone, &at_of, &mut candidates);
+            let mut best = (f64::INFINITY, usize::MAX, None);
+            for (tried, &(at, after)) in candidates.iter().enumerate() {
                 if tried % 32 == 0 && shared.ending() {
                     return; // the move is abandoned; the current plan stands
                 }
                 trial.order.insert(at, i);
-                if let Some(c) = self.inc.walk(p, &mut trial, at, best.0, Regroup::at(at)) {
+                let regroup = match after {
+                    Some(j) => {
+                        self.inherit(i, j, &mut trial.groups);
+                        Regroup::NONE
+                    }
+                    None => Regroup::at(at),
+                };
+                if let Some(c) = self.inc.walk(p, &mut trial, at, best.0, regroup) {
                     let j = c.scalar(self.mu);
                     if j < best.0 {
-                        best = (j, at);
+                        saved.clear();
+                        saved.extend_from_slice(&trial.groups[lo..hi]);
+                        best = (j, at, after);
                     }
                 }
                 trial.order.remove(at);
             }
-            let at = if best.1 == usize::MAX { positions[0] } else { best.1 };
+            let (at, regroup) = if best.1 == usize::MAX {
+                (candidates[0].0, Regroup::at(candidates[0].0))
+            } else {
+                trial.groups[lo..hi].copy_from_slice(&saved);
+                (best.1, Regroup::NONE)
+            };
             trial.order.insert(at, i);
             // A walk gives up only once its cost reaches the limit; every cost is finite (the
             // problem's accepted ranges), so with an infinite limit it always finishes.
-            let cost = self.inc.walk(p, &mut trial, at, f64::INFINITY, Regroup::at(at)).expect("no threshold");
+            let cost = self.inc.walk(p, &mut trial, at, f64::INFINITY, regroup).expect("no threshold");
             self.inc.commit(&mut trial, cost);
+            gone[i] = false;
+            for (k, &j) in trial.order.iter().enumerate().skip(at) {
+                at_of[j] = k;
+            }
         }
         if trial.j < threshold {
             self.current = trial;
             self.reposition(0, m - 1);
+        }
+    }
+
+    /// Where to try mission `i` back in a plan of `len` missions: right after each of its
+    /// nearest predecessors still in the plan (a mission whose delivery is near `i`'s pickup),
+    /// once with that mission's drones and once with the earliest-arriving ones; and up to
+    /// half of `ruin_candidates` positions at random, with the earliest-arriving drones.
+    fn candidates(&mut self, i: usize, len: usize, gone: &[bool], at_of: &[usize], out: &mut Vec<(usize, Option<usize>)>) {
+        out.clear();
+        if self.params.predecessors == 0 {
+            let n = self.params.ruin_candidates;
+            if len < n {
+                out.extend((0..=len).map(|at| (at, None)));
+            } else {
+                out.extend((0..n).map(|_| (self.rng.random_range(0..=len), None)));
+                out.sort_unstable();
+                out.dedup();
+            }
+            return;
+        }
+        for &j in &self.predecessors[i] {
+            if !gone[j] {
+                out.push((at_of[j] + 1, Some(j)));
+                out.push((at_of[j] + 1, None));
+            }
+        }
+        let random = (self.params.ruin_candidates / 2).max(1);
+        if len < random {
+            out.extend((0..=len).map(|at| (at, None)));
+        } else {
+            out.extend((0..random).map(|_| (self.rng.random_range(0..=len), None)));
+        }
+        out.sort_unstable();
+        out.dedup();
+    }
+
+    /// Gives mission `i` drones of mission `j`: a random `c_i` of them, or all of them and then
+    /// its own (else the lowest-numbered others) when `i` needs more.
+    fn inherit(&mut self, i: usize, j: usize, groups: &mut [u32]) {
+        let ((lo, hi), (jlo, jhi)) = (self.group_range(i), self.group_range(j));
+        let c = hi - lo;
+        self.saved.clear();
+        self.saved.extend_from_slice(&groups[jlo..jhi]);
+        if self.saved.len() > c {
+            self.saved.shuffle(&mut self.rng);
+            self.saved.truncate(c);
+        }
+        // More are needed: its own drones first, then the lowest-numbered others.
+        for &d in &groups[lo..hi] {
+            if self.saved.len() < c && !self.saved.contains(&d) {
+                self.saved.push(d);
+            }
+        }
+        let mut k = 0;
+        while self.saved.len() < c {
+            if !self.saved.contains(&k) {
+                self.saved.push(k);
+            }
+            k += 1;
+        }
+        self.saved.sort_unstable();
+        groups[lo..hi].copy_from_slice(&self.saved);
+    }
+
+    /// Up to `q` consecutive missions of the critical path: the chain of missions, each waiting
+    /// for the last arrival of its group, that ends at the drone home last (`J_time`).
+    fn critical(&mut self, q: usize) -> Vec<usize> {
+        let p = self.p;
+        let mut last = Latest { slot_drone: vec![u32::MAX; p.num_missions()], best: 0.0 };
+        let mut walk = Walk::new(p);
+        let offsets = p.offsets();
+        // Per drone, the mission it flew before each slot's (usize::MAX: none).
+        let mut before = vec![usize::MAX; p.group_slots()];
+        let mut previous = vec![usize::MAX; p.num_drones()];
+        for &i in &self.current.order {
+            let (lo, hi) = (offsets[i], offsets[i + 1]);
+            last.best = f64::NEG_INFINITY;
+            walk.step(p, i, lo, &self.current.groups[lo..hi], &mut last);
+            for (slot, &k) in (lo..hi).zip(&self.current.groups[lo..hi]) {
+                before[slot] = previous[k as usize];
+                previous[k as usize] = i;
+            }
+        }
+        walk.finish(p, &mut Nothing);
+        let home_last = (0..p.num_drones()).max_by(|&a, &b| walk.drones[a].free.total_cmp(&walk.drones[b].free)).unwrap_or(0);
+        let mut chain = Vec::new();
+        let mut at = previous[home_last];
+        while at != usize::MAX && chain.len() < p.num_missions() {
+            chain.push(at);
+            let k = last.slot_drone[at];
+            let slot = (offsets[at]..offsets[at + 1]).find(|&s| self.current.groups[s] == k).expect("the last to arrive flies it");
+            at = before[slot];
+        }
+        if chain.len() <= q {
+            return chain;
+        }
+        let first = self.rng.random_range(0..=chain.len() - q);
+        chain[first..first + q].to_vec()
+    }
+
+    /// About `q` missions in strings along the drones' routes (as in SISR, Christiaens and
+    /// Vanden Berghe 2020): around a random mission and its nearest neighbours by pickup, each
+    /// time a run of consecutive missions of one drone flying it.
+    fn strings(&mut self, q: usize) -> Vec<usize> {
+        let p = self.p;
+        let mut routes: Vec<Vec<usize>> = vec![Vec::new(); p.num_drones()];
+        for &i in &self.current.order {
+            let (lo, hi) = self.group_range(i);
+            for &k in &self.current.groups[lo..hi] {
+                routes[k as usize].push(i);
+            }
+        }
+        let seed = self.rng.random_range(0..self.current.order.len());
+        let mut out: Vec<usize> = Vec::with_capacity(q);
+        let longest = q.div_ceil(2).max(1);
+        for r in std::iter::once(seed).chain(self.neighbours[seed].iter().copied()) {
+            if out.len() >= q {
+                break;
+            }
+            if out.contains(&r) {
+                continue;
+            }
+            let (lo, hi) = self.group_range(r);
+            let k = self.current.groups[self.rng.random_range(lo..hi)] as usize;
+            let route = &routes[k];
+            let at = route.iter().position(|&x| x == r).expect("a mission is on its drones' routes");
+            let length = self.rng.random_range(1..=longest.min(route.len()).min(q - out.len()));
+            let first = self.rng.random_range(at.saturating_sub(length - 1)..=at.min(route.len() - length));
+            for &x in &route[first..first + length] {
+                if !out.contains(&x) {
+                    out.push(x);
+                }
+            }
+        }
+        out
+    }
+}
+
+/// Records, for each mission, the drone of its group that arrives last (the one it waits for).
+struct Latest {
+    slot_drone: Vec<u32>,
+    best: f64,
+}
+
+impl Recorder for Latest {
+    fn arrival(&mut self, mission: usize, _slot: usize, drone: usize, _leg: f64, time: f64) {
+        if time > self.best {
+            self.best = time;
+            self.slot_drone[mission] = drone as u32;
         }
     }
 }
@@ -475,26 +797,33 @@ fn move_within(order: &mut [usize], from: usize, to: usize) {
 }
 
 /// Each mission's `k` nearest other missions by pickup distance (ties to the lower index), for
-/// related removal: a uniform grid of about two pickups per cell, searched ring by ring until
-/// no unseen pickup can be nearer than the `k`-th found (about O(m k log k) on spread points).
+/// related removal.
 fn pickup_neighbours(p: &Problem, k: usize) -> Vec<Vec<usize>> {
-    let x = p.pickups();
+    nearest(p.pickups(), p.pickups(), k)
+}
+
+/// For each query point `i`, the indices of the `k` nearest `points` other than `i` itself (ties
+/// to the lower index), found on a uniform grid of about two points per cell, searched ring by
+/// ring until no unseen point can be nearer than the `k`-th found (about O(m k log k) on
+/// spread points). Queries outside the points' box are clamped to it, which keeps the bound.
+fn nearest(points: &[[f64; 2]], queries: &[[f64; 2]], k: usize) -> Vec<Vec<usize>> {
+    let x = points;
     let m = x.len();
     let k = k.min(m.saturating_sub(1));
     let grid = Grid::new(x);
     let by_distance = |a: &(f64, usize), b: &(f64, usize)| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1));
     let mut found: Vec<(f64, usize)> = Vec::new();
-    (0..m)
+    (0..queries.len())
         .map(|i| {
             found.clear();
-            let (cx, cy) = grid.cell(x[i]);
+            let (cx, cy) = grid.cell(queries[i]);
             for ring in 0.. {
                 grid.ring(cx, cy, ring, |j| {
                     if j != i {
-                        found.push((distance(x[i], x[j]), j));
+                        found.push((distance(queries[i], x[j]), j));
                     }
                 });
-                // Every pickup outside the rings so far is at least `ring * side` away.
+                // Every point outside the rings so far is at least `ring * side` away.
                 if found.len() >= k {
                     found.sort_unstable_by(by_distance);
                     found.truncate(k);
@@ -615,6 +944,7 @@ pub fn solve(
         return SolveOutput { solution: first.0, cost: first.1, iterations: 0, elapsed, history, stopped_early: halted };
     }
     let neighbours = pickup_neighbours(problem, params.ruin_size);
+    let predecessors = nearest(problem.deliveries(), problem.pickups(), params.predecessors);
     let slot_mission: Vec<usize> = (0..m).flat_map(|i| std::iter::repeat_n(i, problem.required(i))).collect();
     let scale = (plan.j / m as f64).max(1e-9);
     let mut pos = vec![0; m];
@@ -632,9 +962,11 @@ pub fn solve(
             pos: pos.clone(),
             slot_mission: slot_mission.clone(),
             neighbours: &neighbours,
+            predecessors: &predecessors,
             scale,
             params,
             saved: Vec::new(),
+            saved_groups: Vec::new(),
             mu,
         })
         .collect();
