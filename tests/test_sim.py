@@ -224,9 +224,51 @@ def test_quadrotors_fly_a_plan_safely_within_half_their_margin():
     cfg = SimConfig(dynamics="quadrotor")
     r = simulate(p, plan.solution, cfg, seed=7).report
     assert r.delivered == 5 and r.collisions == 0 and not r.deadlock
-    assert r.dynamics == "quadrotor" and r.margin_m == cfg.margin
+    assert r.dynamics == "quadrotor" and r.margin_m == cfg.margin and r.settle_s == cfg.settle == 0.5
     assert 0 < r.tracking_error_mean_m < r.tracking_error_max_m <= cfg.margin / 2
     assert r.min_separation_m >= cfg.safety_m
+
+
+def _zigzag(turns: int, period: float, hover: float):
+    # Take off, climb to 0.4 m, fly 1 m along x at 0.5 m/s, then reverse every `period` s.
+    from uvrp.coordination.trajectory import Trajectory
+
+    times, xs, zs = [0.0, 1.0, 3.0, 4.0, 6.0], [1.0, 1.0, 1.0, 1.0, 2.0], [0.05, 0.05, 0.4, 0.4, 0.4]
+    for k in range(turns):
+        if hover:
+            times.append(times[-1] + hover)
+            xs.append(xs[-1])
+            zs.append(0.4)
+        times.append(times[-1] + period)
+        xs.append(xs[-1] + (-1) ** (k + 1) * 0.5 * period)
+        zs.append(0.4)
+    times.append(times[-1] + 2.0)
+    xs.append(xs[-1])
+    zs.append(0.4)
+    return Trajectory(tuple(times), tuple((x, 1.5, z) for x, z in zip(xs, zs)))
+
+
+def test_a_quadrotor_hovering_at_each_turn_tracks_a_zig_zag_within_half_its_margin():
+    # Reversals 0.45 s apart add up their errors far past half the margin; the hover a
+    # quadrotor is given at each pickup and drop settles each one before the next.
+    from uvrp.sim.config import MARGIN_M, SETTLE_S
+    from uvrp.sim.quadrotor import tracking_error
+
+    half = MARGIN_M["quadrotor"] / 2
+    assert tracking_error(_zigzag(6, 0.45, 0.0)) > half
+    assert 0 < tracking_error(_zigzag(6, 0.45, SETTLE_S["quadrotor"])) <= half
+
+
+def test_the_flown_problem_hovers_at_least_the_settling_time_at_each_stop():
+    p = generate("paper", 3, 5, 7, min_depot_separation=0.6)
+    assert SimConfig().flown(p) is p  # a point needs no hover
+    q = SimConfig(dynamics="quadrotor").flown(p)
+    assert (q.pickup_time, q.dropoff_time) == (0.5, 0.5) and q.missions == p.missions
+    slow = p.replace(pickup_time=2.0)
+    q = SimConfig(dynamics="quadrotor", settle_s=1.0).flown(slow)
+    assert (q.pickup_time, q.dropoff_time) == (2.0, 1.0)
+    with pytest.raises(UvrpError, match="SimConfig.settle_s"):
+        SimConfig(settle_s=-1)
 
 
 def test_an_unknown_dynamics_is_refused():

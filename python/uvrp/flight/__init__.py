@@ -3,7 +3,7 @@
 The agents, the bus and the flight loop are the simulator's (`uvrp.sim.flight.fly`), unchanged;
 only the world differs (`crazyflies`): setpoints go to the Crazyflies over their radios and the
 drones' state estimates come back to the agents. Planning uses the quadrotor simulation's
-margin and altitude (`uvrp.sim.config`): the clearance's margin must cover twice the drones'
+margin, altitude and hover at each stop (`uvrp.sim.config`): the clearance's margin must cover twice the drones'
 tracking error, which for real Crazyflies depends on their positioning system (measure it
 first: the report gives the tracking error of every flight).
 """
@@ -17,7 +17,7 @@ from pathlib import Path
 from ..model import Problem, Solution
 from ..sim import SimConfig, SimReport, simulate
 from ..sim import crazyflie as cf_params
-from ..sim.config import ALTITUDE_M, MARGIN_M
+from ..sim.config import ALTITUDE_M, MARGIN_M, SETTLE_S
 from .crazyflies import Commands, CrazyflieWorld, DryRunWorld, FlightAbort, Fence
 from .fleet import Fleet, fleet_from_dict, read_fleet
 
@@ -40,8 +40,10 @@ class FlightResult:
 
 
 def flight_config(**changes) -> SimConfig:
-    """The simulator's settings for a real flight: the quadrotor's margin and altitude."""
-    return replace(SimConfig(margin_m=MARGIN_M["quadrotor"], altitude_m=ALTITUDE_M["quadrotor"]), **changes)
+    """The simulator's settings for a real flight: the quadrotor's margin, altitude and hover at
+    each pickup and drop."""
+    return replace(SimConfig(margin_m=MARGIN_M["quadrotor"], altitude_m=ALTITUDE_M["quadrotor"],
+                             settle_s=SETTLE_S["quadrotor"]), **changes)
 
 
 def fly(problem: Problem, solution: Solution, fleet: Fleet, *, dry_run: bool = False,

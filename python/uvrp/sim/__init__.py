@@ -64,6 +64,8 @@ class SimReport:
     tracking_error_max_m: float = 0.0
     margin_m: float = 0.0
     """The clearance's margin the run planned with (twice the largest tracking error it covers)."""
+    settle_s: float = 0.0
+    """Least hover at each pickup and drop (the prediction includes it)."""
 
     @property
     def time_error(self) -> float:
@@ -91,7 +93,7 @@ class SimReport:
             f"({100 * self.distance_error:+.1f}%, includes take-off and landing)",
             f"dynamics: {self.dynamics}; tracking error mean {1000 * self.tracking_error_mean_m:.0f} mm, "
             f"max {1000 * self.tracking_error_max_m:.0f} mm (margin {1000 * self.margin_m:.0f} mm covers "
-            f"{500 * self.margin_m:.0f} mm)",
+            f"{500 * self.margin_m:.0f} mm); hover at each pickup and drop at least {self.settle_s:g} s",
             f"planning: {self.plans} legs ({self.fallbacks} with vertical climbs), {self.late_plans} late, "
             f"{self.planning_time_s:.2f} s (longest {1000 * self.planning_max_s:.0f} ms); messages "
             f"{self.messages_sent} sent, {self.messages_dropped} dropped; simulated {self.realtime_factor:.1f}x "
@@ -117,6 +119,7 @@ def simulate(problem: Problem, solution: Solution, config: SimConfig = SimConfig
     fly in this world instead (`uvrp.flight`: real Crazyflies, or a dry run)."""
     check_int("seed", seed, 0, MAX_SEED)
     solution.check(problem)
+    problem = config.flown(problem)
     check_conditions(problem, config.airspace())
     predicted = evaluate(problem, solution).objective
     if predicted.time > MAX_SIM_TIME_S / 3:
@@ -155,6 +158,7 @@ def simulate(problem: Problem, solution: Solution, config: SimConfig = SimConfig
         tracking_error_mean_m=sum(a.tracking_sum_m for a in agents) / max(1, sum(a.tracking_samples for a in agents)),
         tracking_error_max_m=max((a.tracking_max_m for a in agents), default=0.0),
         margin_m=cfg.margin,
+        settle_s=cfg.settle,
     )
     paths = [{"t": 0.0, "agent": f"d{a.drone}",
               "points": [[round(p[0], 3), round(p[1], 3)] for p in a.view.tracks[a.drone].points]} for a in agents]

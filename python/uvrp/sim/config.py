@@ -10,10 +10,16 @@ from ..errors import UvrpError
 from . import crazyflie
 
 #: The margin for each kind of dynamics: the single integrator tracks exactly (a centimetre for
-#: rounding); the quadrotor's was chosen as twice its largest tracking error on the paper table's
-#: sizes (seeds 1000-1009 of benchmarks/bench_quadrotor.py), rounded up, but fresh seeds show
-#: larger errors (96 mm, RESULTS.md): it does not yet cover every flight.
+#: rounding); the quadrotor's covers twice its worst tracking error (see `SETTLE_S` and
+#: `benchmarks/bench_tracking.py`).
 MARGIN_M = {"integrator": 0.01, "quadrotor": 0.15}
+#: How long a drone hovers at each pickup and each drop at least (added to the problem's service
+#: times while flying). A point needs none. A quadrotor's tracking errors from two turns add up
+#: when the turns come less than its settling time apart, and a plan reverses direction at every
+#: pickup and drop whose carry leaves back the way the approach came: a chain of short missions
+#: makes a zig-zag whose error grows with every turn (to 0.2 m at six turns 0.45 s apart). A
+#: hover at every stop splits each reversal into a stop and a start, settled apart.
+SETTLE_S = {"integrator": 0.0, "quadrotor": 0.5}
 #: The cruise altitude for each kind of dynamics: the quadrotor's larger clearance needs room for
 #: the three levels, each a clearance apart (`coordination.safety.Airspace`).
 ALTITUDE_M = {"integrator": crazyflie.ALTITUDE_M, "quadrotor": 0.7}
@@ -39,6 +45,9 @@ class SimConfig:
     dynamics: str = "integrator"
     """'integrator': each drone reaches its setpoint every step (the paper's model); 'quadrotor':
     Crazyflie dynamics from PyFlyt (`uvrp.sim.quadrotor`)."""
+    settle_s: float | None = None
+    """Least hover at each pickup and each drop; None: `SETTLE_S` of the dynamics. The flight's
+    problem takes the larger of it and its own service times, and so does its prediction."""
     margin_m: float | None = None
     """Clearance planned beyond the safety distance; None: `MARGIN_M` of the dynamics. Two drones
     that each stray e from their setpoints come 2e closer than planned, so the margin must be
@@ -66,12 +75,12 @@ class SimConfig:
                   "plan_budget_s": (1e-3, 10.0), "commit_s": (0.0, 60.0), "resend_s": (1e-3, 60.0),
                   "margin_m": (0.0, 1.0), "safety_m": (0.01, 10.0), "formation_m": (0.0, 10.0),
                   "altitude_m": (0.05, 10.0), "glide_m": (0.0, 100.0), "step_m": (0.01, 10.0),
-                  "watchdog_s": (1.0, 3600.0), "log_rate_hz": (0.1, 1000.0), "max_time_s": (0.0, MAX_SIM_TIME_S)}
+                  "watchdog_s": (1.0, 3600.0), "log_rate_hz": (0.1, 1000.0), "max_time_s": (0.0, MAX_SIM_TIME_S), "settle_s": (0.0, 60.0)}
         if not isinstance(self.dynamics, str) or self.dynamics not in MARGIN_M:
             raise UvrpError(f"SimConfig.dynamics: must be one of {', '.join(MARGIN_M)}, got {self.dynamics!r:.40}")
         for name, (lo, hi) in ranges.items():
             value = getattr(self, name)
-            if value is None and name in ("max_time_s", "margin_m", "altitude_m"):
+            if value is None and name in ("max_time_s", "margin_m", "altitude_m", "settle_s"):
                 continue
             if isinstance(value, bool) or not isinstance(value, (int, float)) or not lo <= value <= hi:
                 raise UvrpError(f"SimConfig.{name}: must be a number in [{lo:g}, {hi:g}], got {value!r:.40}")
@@ -80,6 +89,17 @@ class SimConfig:
     @property
     def margin(self) -> float:
         return MARGIN_M[self.dynamics] if self.margin_m is None else self.margin_m
+
+    @property
+    def settle(self) -> float:
+        return SETTLE_S[self.dynamics] if self.settle_s is None else self.settle_s
+
+    def flown(self, problem):
+        """The problem as flown: its service times at least `settle`."""
+        s = self.settle
+        if problem.pickup_time >= s and problem.dropoff_time >= s:
+            return problem
+        return problem.replace(pickup_time=max(problem.pickup_time, s), dropoff_time=max(problem.dropoff_time, s))
 
     @property
     def altitude(self) -> float:

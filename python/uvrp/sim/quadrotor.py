@@ -108,3 +108,24 @@ class QuadrotorWorld:
         with contextlib.suppress(Exception), quiet(1, 2):
             self.av.disconnect()
 
+
+
+def tracking_error(trajectory, dt: float = 0.025, seed: int = 0) -> float:
+    """The largest distance of one quadrotor from its setpoint, airborne, flying `trajectory`
+    (a `coordination.trajectory.Trajectory` that starts on the ground, at the plan's ground
+    level) under the flight loop's tracking law (`sim.flight`)."""
+    from .flight import lead_velocity
+
+    x, y, _ = trajectory.at(trajectory.start)
+    world = QuadrotorWorld([(x, y)], [], dt, seed=seed)
+    worst, t = 0.0, trajectory.start
+    try:
+        while t < trajectory.end:
+            goal = np.array(trajectory.at(t + dt))
+            world.follow(goal[None], lead_velocity(trajectory.at, t, dt, LEAD_S)[None])
+            t += dt
+            if goal[2] > crazyflie.RADIUS_M + 0.02:
+                worst = max(worst, float(np.linalg.norm(world.positions()[0] - goal)))
+    finally:
+        world.close()
+    return worst
