@@ -20,12 +20,13 @@ their own published trajectory. A single integrator tracks it exactly; a quadrot
 it by its tracking error e, so two drones planned `clearance_m` apart are at least
 `clearance_m - 2e` apart: the safety distance holds while e <= margin / 2, with margin =
 `clearance_m` - safety distance. Every run measures its tracking error and reports it beside
-the margin it planned with. What keeps a quadrotor's error bounded whatever the plan: its
-reference never moves faster than the speed v, and it hovers `uvrp.sim.config.SETTLE_S` at
-every pickup and drop, where plans reverse direction; so turns do not follow each other faster
-than the drone settles, and their errors do not add up (`benchmarks/bench_tracking.py`
-measures the worst error over zig-zags of every period, with and without the hover; the
-quadrotor's margin covers it with the hover).
+the margin it planned with. What keeps a quadrotor's error bounded: its reference never moves
+faster than the speed v, and it hovers `uvrp.sim.config.SETTLE_S` at every pickup and drop,
+where plans reverse direction; so those turns do not follow each other faster than the drone
+settles, and their errors do not add up (`benchmarks/bench_tracking.py` measures the worst
+error over zig-zags of every period, with and without the hover; the quadrotor's margin covers
+it with the hover). Corners inside one leg (sidesteps, detours) get no hover: they are covered
+as measured, not by construction.
 A leg is planned only after every higher leg is known, whatever the bus delays or drops
 (`protocol`); a missing message stops planning, never makes it unsafe.
 

@@ -10,8 +10,8 @@
 //! - granular moves (as routing local search restricts moves to near neighbours): a mission
 //!   moved right after one of its `predecessors` (the missions whose deliveries are nearest its
 //!   pickup) with that mission's drones; swapped with the mission its predecessor's drone flies
-//!   next; 2-opt* between the routes of the two drones (their tails exchanged), where the one
-//!   order allows it as it stands;
+//!   next; 2-opt* between the routes of the two drones (their tails exchanged, reordering the
+//!   one order where needed);
 //! - ruin and recreate: remove 2..=`ruin_size` missions (random ones; a mission and its nearest
 //!   neighbours by pickup; strings along drones' routes, as in SISR; or a run of the critical
 //!   path, the chain of waits that sets `J_time`), and reinsert each (in random order, or larger
@@ -205,6 +205,7 @@ struct Chain<'p> {
     params: &'p LnsParams,
     saved: Vec<u32>,
     saved_groups: Vec<u32>,
+    saved_order: Vec<usize>,
     mu: f64,
 }
 
@@ -508,9 +509,10 @@ impl<'p> Chain<'p> {
     }
 
     /// 2-opt* between two drones' routes: a mission `i` (drone `b`) and a near predecessor `j`
-    /// (drone `a`); `a` flies `j` then `i` and the rest of `b`'s route, `b` takes the rest of
-    /// `a`'s. Only when the one order allows it as it stands (every mission of each new route in
-    /// order), and no mission of a tail already has the other drone.
+    /// (drone `a`) before it; `a` flies `j` then `i` and the rest of `b`'s route, `b` takes the
+    /// rest of `a`'s. Where `a`'s rest begins before `b`'s head ends, those missions of `a` move
+    /// in the order to just after `b`'s head (which keeps both new routes in order). Not when a
+    /// mission of a tail already has the other drone.
     fn tails_near(&mut self, threshold: f64) {
         let Some((i, j)) = self.near_pair() else { return };
         let (ilo, ihi) = self.group_range(i);
@@ -524,17 +526,25 @@ impl<'p> Chain<'p> {
         let offsets = self.p.offsets();
         let order = &self.current.order;
         let groups = &self.current.groups;
-        // b's missions before i must all come before a's missions after j.
         let b_head_last = order[..self.pos[i]].iter().rposition(|&x| flies(x, b, groups, offsets));
         let a_tail: Vec<usize> = order[self.pos[j] + 1..].iter().copied().filter(|&x| flies(x, a, groups, offsets)).collect();
         let b_tail: Vec<usize> = order[self.pos[i]..].iter().copied().filter(|&x| flies(x, b, groups, offsets)).collect();
-        if let (Some(h), Some(&first)) = (b_head_last, a_tail.first()) {
-            if h > self.pos[first] {
-                return;
-            }
-        }
         if a_tail.iter().any(|&x| flies(x, b, groups, offsets)) || b_tail.iter().any(|&x| flies(x, a, groups, offsets)) {
             return;
+        }
+        // The positions reordered: a's missions among them go after b's head.
+        let reordered = match (b_head_last, a_tail.first()) {
+            (Some(h), Some(&first)) if h > self.pos[first] => Some((self.pos[first], h)),
+            _ => None,
+        };
+        if let Some((lo, hi)) = reordered {
+            self.saved_order.clear();
+            self.saved_order.extend_from_slice(&order[lo..=hi]);
+            let segment = &self.saved_order;
+            let stay = segment.iter().copied().filter(|&x| !flies(x, a, groups, offsets));
+            let go = segment.iter().copied().filter(|&x| flies(x, a, groups, offsets));
+            let new: Vec<usize> = stay.chain(go).collect();
+            self.current.order[lo..=hi].copy_from_slice(&new);
         }
         let from = self.pos[i].min(a_tail.first().map_or(usize::MAX, |&x| self.pos[x]));
         let swap_drone = |groups: &mut [u32], tail: &[usize], from: u32, to: u32| {
@@ -548,9 +558,16 @@ impl<'p> Chain<'p> {
         };
         swap_drone(&mut self.current.groups, &a_tail, a, b);
         swap_drone(&mut self.current.groups, &b_tail, b, a);
-        if !self.try_commit(from, threshold, Regroup::NONE) {
+        if self.try_commit(from, threshold, Regroup::NONE) {
+            if let Some((lo, hi)) = reordered {
+                self.reposition(lo, hi);
+            }
+        } else {
             swap_drone(&mut self.current.groups, &a_tail, b, a);
             swap_drone(&mut self.current.groups, &b_tail, a, b);
+            if let Some((lo, hi)) = reordered {
+                self.current.order[lo..=hi].copy_from_slice(&self.saved_order);
+            }
         }
     }
 
@@ -967,6 +984,7 @@ pub fn solve(
             params,
             saved: Vec::new(),
             saved_groups: Vec::new(),
+            saved_order: Vec::new(),
             mu,
         })
         .collect();

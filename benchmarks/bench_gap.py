@@ -1,0 +1,66 @@
+"""Where the reported gap lies (issue 14): on instances small enough for the exact solver to prove
+its optimum, how far `lns` is above the optimum and how far the lower bound is below it.
+
+A result's gap is `(J - bound) / J`. With the optimum J* known, it splits into the plan's part
+`(J - J*) / J` and the bound's part `(J* - bound) / J`. Paper preset, mu = 0.2, seeds 3000...
+(never tuned on); `lns` gets `--lns-seconds` on one thread, `exact` (CP-SAT) `--exact-seconds`.
+
+    .venv/bin/python benchmarks/bench_gap.py [--instances 6] [--sizes 3,8 4,8 4,10]
+"""
+
+from __future__ import annotations
+
+import argparse
+import statistics
+import sys
+
+FIRST_SEED = 3000
+
+
+def job(args: tuple[int, int, int, float, float]) -> dict:
+    import uvrp
+    from uvrp.bounds import lower_bound
+
+    n, m, seed, lns_s, exact_s = args
+    p = uvrp.generate("paper", n, m, seed)
+    lns = uvrp.solve(p, "lns", seed=seed, time_limit=lns_s, params={"threads": 1})
+    exact = uvrp.solve(p, "exact", seed=seed, time_limit=exact_s)
+    return {"size": f"{n},{m}", "seed": seed, "lns": lns.cost, "exact": exact.cost, "optimal": exact.optimal,
+            "bound": lower_bound(p).cost, "exact_s": exact.runtime_s}
+
+
+def main() -> None:
+    from uvrp.experiments.runners import ProcessRunner
+
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--instances", type=int, default=6)
+    ap.add_argument("--sizes", nargs="+", default=["3,8", "4,8", "4,10"])
+    ap.add_argument("--lns-seconds", type=float, default=1.0)
+    ap.add_argument("--exact-seconds", type=float, default=60.0)
+    ap.add_argument("--workers", type=int, default=1)
+    a = ap.parse_args()
+    sizes = [tuple(map(int, s.split(","))) for s in a.sizes]
+    jobs = [(n, m, FIRST_SEED + k, a.lns_seconds, a.exact_seconds) for n, m in sizes for k in range(a.instances)]
+    rows = ProcessRunner(a.workers).map(job, jobs)
+    print(f"{a.instances} paper-preset instances per size (seeds {FIRST_SEED}...), mu 0.2; lns {a.lns_seconds:g} s "
+          f"one thread, exact {a.exact_seconds:g} s; over the instances proven optimal")
+    print("| size | proven | exact time mean / max (s) | lns above optimum mean / max | "
+          "bound below optimum mean / max | share of lns's gap that is the bound's |")
+    print("|---|---|---|---|---|---|")
+    for n, m in sizes:
+        rs = [r for r in rows if r["size"] == f"{n},{m}"]
+        ok = [r for r in rs if r["optimal"]]
+        if not ok:
+            print(f"| ({n},{m}) | 0/{len(rs)} | - | - | - | - |")
+            continue
+        plan = [(r["lns"] - r["exact"]) / r["lns"] for r in ok]
+        slack = [(r["exact"] - r["bound"]) / r["lns"] for r in ok]
+        share = sum(slack) / max(sum(slack) + sum(plan), 1e-12)
+        print(f"| ({n},{m}) | {len(ok)}/{len(rs)} | {statistics.mean(r['exact_s'] for r in ok):.1f} / "
+              f"{max(r['exact_s'] for r in ok):.1f} | {100 * statistics.mean(plan):.2f}% / {100 * max(plan):.2f}% "
+              f"| {100 * statistics.mean(slack):.1f}% / {100 * max(slack):.1f}% | {100 * share:.0f}% |")
+    print(f"\ncommand: {' '.join([sys.executable, *sys.argv])}")
+
+
+if __name__ == "__main__":
+    main()
