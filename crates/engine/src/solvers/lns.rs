@@ -1141,6 +1141,55 @@ mod tests {
         }
     }
 
+    /// Every ingredient on and off, with many ruins: the plan is valid, its cost exact, and the
+    /// same seed gives the same plan. (Debug builds also check every committed small move's
+    /// incremental cost against a full evaluation.)
+    #[test]
+    fn every_ingredient_keeps_plans_valid_exact_and_reproducible() {
+        let variants = [
+            LnsParams::default(),
+            LnsParams { predecessors: 0, strings: false, critical: false, ..LnsParams::default() },
+            LnsParams { predecessors: 1, strings: true, critical: false, ..LnsParams::default() },
+            LnsParams { predecessors: 30, strings: false, critical: true, ruin_candidates: 2, ..LnsParams::default() },
+        ];
+        for (v, base) in variants.iter().enumerate() {
+            for (n, m, seed) in [(6, 30, 11), (2, 3, 13), (8, 20, 14)] {
+                let p = instance(n, m, seed);
+                let params = LnsParams { ruin_rate: 0.3, sync_every: 500, ..base.clone() };
+                let limits = Limits { max_iterations: Some(2_500), ..Limits::default() };
+                for mu in [0.2, 1.0] {
+                    let out = solve(&p, &params, mu, seed, limits, None);
+                    check(&p, &out.solution).unwrap();
+                    let exact = Evaluator::new(&p).cost(&p, &out.solution.order, &out.solution.groups);
+                    assert_eq!(exact, out.cost, "variant {v} n={n} m={m} mu={mu}");
+                    if mu == 0.2 {
+                        assert_eq!(solve(&p, &params, mu, seed, limits, None).solution, out.solution, "variant {v} n={n} m={m}");
+                    }
+                }
+            }
+        }
+    }
+
+    /// Predecessors: for each pickup, the nearest deliveries of other missions, as by sorting.
+    #[test]
+    fn nearest_deliveries_to_each_pickup_are_found_on_the_grid() {
+        for (n, m, seed) in [(2, 1, 21), (3, 2, 22), (3, 60, 23), (4, 400, 24)] {
+            let p = instance(n, m, seed);
+            let (x, y) = (p.pickups(), p.deliveries());
+            for k in [1, 4, 8, 100] {
+                let want: Vec<Vec<usize>> = (0..m)
+                    .map(|i| {
+                        let mut others: Vec<usize> = (0..m).filter(|&j| j != i).collect();
+                        others.sort_by(|&a, &b| distance(x[i], y[a]).total_cmp(&distance(x[i], y[b])).then(a.cmp(&b)));
+                        others.truncate(k);
+                        others
+                    })
+                    .collect();
+                assert_eq!(nearest(y, x, k), want, "m={m} k={k}");
+            }
+        }
+    }
+
     #[test]
     fn same_seed_same_plan_whatever_the_threads() {
         let p = instance(5, 40, 9);
