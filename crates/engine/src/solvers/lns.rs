@@ -9,7 +9,8 @@
 //!   short window of positions with the earliest-arriving groups;
 //! - granular moves (as routing local search restricts moves to near neighbours): a mission
 //!   moved right after one of its `predecessors` (the missions whose deliveries are nearest its
-//!   pickup) with that mission's drones; swapped with the mission its predecessor's drone flies
+//!   pickup) with that mission's drones, alone or with the next one or two one-drone missions of
+//!   its drone (or-opt); swapped with the mission its predecessor's drone flies
 //!   next; 2-opt* between the routes of the two drones (their tails exchanged, reordering the
 //!   one order where needed);
 //! - ruin and recreate: remove 2..=`ruin_size` missions (random ones; a mission and its nearest
@@ -136,6 +137,7 @@ enum Move {
     RelocateRegroup,
     RegroupWindow,
     RelocateNear,
+    StringNear,
     SwapNear,
     TailsNear,
     RuinRecreate,
@@ -143,7 +145,7 @@ enum Move {
 
 /// Weights of the small moves; ruin-and-recreate (costly, but it escapes local optima) has
 /// its own rate.
-const MOVES: [(Move, u32); 9] = [
+const MOVES: [(Move, u32); 10] = [
     (Move::Relocate, 30),
     (Move::Swap, 12),
     (Move::ChangeDrone, 20),
@@ -152,6 +154,7 @@ const MOVES: [(Move, u32); 9] = [
     (Move::RegroupWindow, 6),
     (Move::RelocateNear, 30),
     (Move::SwapNear, 12),
+    (Move::StringNear, 12),
     (Move::TailsNear, 12),
 ];
 
@@ -295,6 +298,7 @@ impl<'p> Chain<'p> {
             Move::RelocateRegroup => self.relocate(threshold, true),
             Move::RegroupWindow => self.regroup_window(threshold),
             Move::RelocateNear => self.relocate_near(threshold),
+            Move::StringNear => self.string_near(threshold),
             Move::SwapNear => self.swap_near(threshold),
             Move::TailsNear => self.tails_near(threshold),
             Move::RuinRecreate => self.ruin_recreate(threshold, shared),
@@ -469,6 +473,56 @@ impl<'p> Chain<'p> {
         } else {
             move_within(&mut self.current.order, b, a);
             self.current.groups[lo..hi].copy_from_slice(&self.saved_groups);
+        }
+    }
+
+    /// Or-opt: a one-drone mission and the next one or two its drone flies (one-drone missions
+    /// too) move together right after a near predecessor of the first, to one of its drones.
+    fn string_near(&mut self, threshold: f64) {
+        let Some((i, j)) = self.near_pair() else { return };
+        let (ilo, ihi) = self.group_range(i);
+        if ihi - ilo != 1 {
+            return;
+        }
+        let k = self.current.groups[ilo];
+        let length = self.rng.random_range(2..=3);
+        let offsets = self.p.offsets();
+        let mut string = vec![i];
+        for &x in &self.current.order[self.pos[i] + 1..] {
+            if string.len() == length {
+                break;
+            }
+            let g = &self.current.groups[offsets[x]..offsets[x + 1]];
+            if g.contains(&k) {
+                if g.len() != 1 || x == j {
+                    break;
+                }
+                string.push(x);
+            }
+        }
+        if string.len() < 2 {
+            return;
+        }
+        let (jlo, jhi) = self.group_range(j);
+        let d = self.current.groups[self.rng.random_range(jlo..jhi)];
+        let (first, last, pj) = (self.pos[string[0]], self.pos[*string.last().unwrap()], self.pos[j]);
+        let (lo, hi) = (first.min(pj + 1), last.max(pj));
+        self.saved_order.clear();
+        self.saved_order.extend_from_slice(&self.current.order[lo..=hi]);
+        let mut segment: Vec<usize> = self.saved_order.iter().copied().filter(|x| !string.contains(x)).collect();
+        let at = segment.iter().position(|&x| x == j).map_or(0, |p| p + 1);
+        segment.splice(at..at, string.iter().copied());
+        self.current.order[lo..=hi].copy_from_slice(&segment);
+        for &x in &string {
+            self.current.groups[offsets[x]] = d;
+        }
+        if self.try_commit(lo, threshold, Regroup::NONE) {
+            self.reposition(lo, hi);
+        } else {
+            self.current.order[lo..=hi].copy_from_slice(&self.saved_order);
+            for &x in &string {
+                self.current.groups[offsets[x]] = k;
+            }
         }
     }
 
