@@ -11,7 +11,7 @@ group from the pickup the group's leader reports to the drop.
 from __future__ import annotations
 
 import math
-from collections.abc import Callable, Sequence
+from collections.abc import Callable
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -23,6 +23,7 @@ from ..model import Problem, Solution
 from . import crazyflie
 from .config import SimConfig
 from .jams import JamMonitor
+from .quadrotor import lead_velocity
 from .world import World
 
 #: How often (simulated s) the jam monitor samples the agents.
@@ -129,17 +130,6 @@ def fly(problem: Problem, solution: Solution, cfg: SimConfig, seed: int,
 def _velocities(agents: list[Agent], t: float, dt: float, lead: tuple[float, float]) -> np.ndarray:
     """Each setpoint's velocity `lead` (horizontal, vertical) seconds ahead, an (n, 3) array."""
     return np.array([lead_velocity(a.setpoint, t, dt, lead) for a in agents]).reshape(len(agents), 3)
-
-
-def lead_velocity(at: Callable[[float], Sequence[float]], t: float, dt: float, lead: tuple[float, float]) -> np.ndarray:
-    """The velocity of the setpoint `at(t)` over the step `lead` (horizontal, vertical) seconds
-    ahead of `t`: what a world with dynamics is given beside the setpoint itself."""
-    out = np.zeros(3)
-    if lead == (0.0, 0.0):
-        return out
-    for axes, ahead in ((slice(0, 2), lead[0]), (slice(2, 3), lead[1])):
-        out[axes] = (np.subtract(at(t + ahead + dt), at(t + ahead)) / dt)[axes]
-    return out
 
 
 def _world(problem: Problem, cfg: SimConfig, seed: int):

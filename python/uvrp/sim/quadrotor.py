@@ -16,6 +16,7 @@ start and end hovering at the plan's ground level, 5 cm).
 from __future__ import annotations
 
 import contextlib
+from collections.abc import Callable, Sequence
 
 import numpy as np
 
@@ -110,12 +111,21 @@ class QuadrotorWorld:
 
 
 
+def lead_velocity(at: Callable[[float], Sequence[float]], t: float, dt: float, lead: tuple[float, float]) -> np.ndarray:
+    """The velocity of the setpoint `at(t)` over the step `lead` (horizontal, vertical) seconds
+    ahead of `t`: what a world with dynamics is given beside the setpoint itself."""
+    out = np.zeros(3)
+    if lead == (0.0, 0.0):
+        return out
+    for axes, ahead in ((slice(0, 2), lead[0]), (slice(2, 3), lead[1])):
+        out[axes] = (np.subtract(at(t + ahead + dt), at(t + ahead)) / dt)[axes]
+    return out
+
+
 def tracking_error(trajectory, dt: float = 0.025, seed: int = 0) -> float:
     """The largest distance of one quadrotor from its setpoint, airborne, flying `trajectory`
     (a `coordination.trajectory.Trajectory` that starts on the ground, at the plan's ground
     level) under the flight loop's tracking law (`sim.flight`)."""
-    from .flight import lead_velocity
-
     x, y, _ = trajectory.at(trajectory.start)
     world = QuadrotorWorld([(x, y)], [], dt, seed=seed)
     worst, t = 0.0, trajectory.start
