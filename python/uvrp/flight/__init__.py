@@ -3,9 +3,9 @@
 The agents, the bus and the flight loop are the simulator's (`uvrp.sim.flight.fly`), unchanged;
 only the world differs (`crazyflies`): setpoints go to the Crazyflies over their radios and the
 drones' state estimates come back to the agents. Planning uses the quadrotor simulation's
-margin, altitude and hover at each stop (`uvrp.sim.config`): the clearance's margin must cover twice the drones'
-tracking error, which for real Crazyflies depends on their positioning system (measure it
-first: the report gives the tracking error of every flight).
+margin, altitude and hover at each stop (`uvrp.sim.config`): the clearance's margin must cover
+twice the drones' tracking error, which for real Crazyflies depends on their positioning system
+(measure it first: the report gives the tracking error of every flight).
 """
 
 from __future__ import annotations

@@ -17,7 +17,7 @@ MARGIN_M = {"integrator": 0.01, "quadrotor": 0.15}
 #: times while flying). A point needs none. A quadrotor's tracking errors from two turns add up
 #: when the turns come less than its settling time apart, and a plan reverses direction at every
 #: pickup and drop whose carry leaves back the way the approach came: a chain of short missions
-#: makes a zig-zag whose error grows with every turn (to 0.2 m at six turns 0.45 s apart). A
+#: makes a zig-zag whose error grows with every turn (0.25 m at six turns 0.5 s apart, `benchmarks/bench_tracking.py`). A
 #: hover at every stop splits each reversal into a stop and a start, settled apart.
 SETTLE_S = {"integrator": 0.0, "quadrotor": 0.5}
 #: The cruise altitude for each kind of dynamics: the quadrotor's larger clearance needs room for
@@ -75,7 +75,8 @@ class SimConfig:
                   "plan_budget_s": (1e-3, 10.0), "commit_s": (0.0, 60.0), "resend_s": (1e-3, 60.0),
                   "margin_m": (0.0, 1.0), "safety_m": (0.01, 10.0), "formation_m": (0.0, 10.0),
                   "altitude_m": (0.05, 10.0), "glide_m": (0.0, 100.0), "step_m": (0.01, 10.0),
-                  "watchdog_s": (1.0, 3600.0), "log_rate_hz": (0.1, 1000.0), "max_time_s": (0.0, MAX_SIM_TIME_S), "settle_s": (0.0, 60.0)}
+                  "watchdog_s": (1.0, 3600.0), "log_rate_hz": (0.1, 1000.0), "max_time_s": (0.0, MAX_SIM_TIME_S),
+                  "settle_s": (0.0, 60.0)}
         if not isinstance(self.dynamics, str) or self.dynamics not in MARGIN_M:
             raise UvrpError(f"SimConfig.dynamics: must be one of {', '.join(MARGIN_M)}, got {self.dynamics!r:.40}")
         for name, (lo, hi) in ranges.items():

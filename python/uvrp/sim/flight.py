@@ -23,7 +23,7 @@ from ..model import Problem, Solution
 from . import crazyflie
 from .config import SimConfig
 from .jams import JamMonitor
-from .quadrotor import lead_velocity
+from .quadrotor import QuadrotorWorld, lead_velocity
 from .world import World
 
 #: How often (simulated s) the jam monitor samples the agents.
@@ -129,14 +129,14 @@ def fly(problem: Problem, solution: Solution, cfg: SimConfig, seed: int,
 
 def _velocities(agents: list[Agent], t: float, dt: float, lead: tuple[float, float]) -> np.ndarray:
     """Each setpoint's velocity `lead` (horizontal, vertical) seconds ahead, an (n, 3) array."""
+    if lead == (0.0, 0.0):  # a world without dynamics (every step of the default simulator)
+        return np.zeros((len(agents), 3))
     return np.array([lead_velocity(a.setpoint, t, dt, lead) for a in agents]).reshape(len(agents), 3)
 
 
 def _world(problem: Problem, cfg: SimConfig, seed: int):
     depots, payloads = [d.depot for d in problem.drones], [ms.pickup for ms in problem.missions]
     if cfg.dynamics == "quadrotor":
-        from .quadrotor import QuadrotorWorld
-
         return QuadrotorWorld(depots, payloads, cfg.dt, cfg.gui, solid=cfg.interaction, seed=seed)
     return World(depots, payloads, cfg.dt, cfg.gui, solid=cfg.interaction)
 

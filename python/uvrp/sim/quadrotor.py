@@ -110,7 +110,6 @@ class QuadrotorWorld:
             self.av.disconnect()
 
 
-
 def lead_velocity(at: Callable[[float], Sequence[float]], t: float, dt: float, lead: tuple[float, float]) -> np.ndarray:
     """The velocity of the setpoint `at(t)` over the step `lead` (horizontal, vertical) seconds
     ahead of `t`: what a world with dynamics is given beside the setpoint itself."""

@@ -714,24 +714,14 @@ impl<'p> Chain<'p> {
     /// half of `ruin_candidates` positions at random, with the earliest-arriving drones.
     fn candidates(&mut self, i: usize, len: usize, gone: &[bool], at_of: &[usize], out: &mut Vec<(usize, Option<usize>)>) {
         out.clear();
-        if self.params.predecessors == 0 {
-            let n = self.params.ruin_candidates;
-            if len < n {
-                out.extend((0..=len).map(|at| (at, None)));
-            } else {
-                out.extend((0..n).map(|_| (self.rng.random_range(0..=len), None)));
-                out.sort_unstable();
-                out.dedup();
-            }
-            return;
-        }
+        // Without predecessors (the recreate as first written), all `ruin_candidates` are random.
+        let random = if self.params.predecessors == 0 { self.params.ruin_candidates } else { (self.params.ruin_candidates / 2).max(1) };
         for &j in &self.predecessors[i] {
             if !gone[j] {
                 out.push((at_of[j] + 1, Some(j)));
                 out.push((at_of[j] + 1, None));
             }
         }
-        let random = (self.params.ruin_candidates / 2).max(1);
         if len < random {
             out.extend((0..=len).map(|at| (at, None)));
         } else {
