@@ -320,11 +320,23 @@ impl<'p> Chain<'p> {
         unreachable!("r < total")
     }
 
-    /// Evaluates the plan as changed from position `from`; keeps it if it beats `threshold`.
-    fn try_commit(&mut self, from: usize, threshold: f64, regroup: Regroup) -> bool {
-        match self.inc.walk(self.p, &mut self.current, from, threshold, regroup) {
+    /// Evaluates the plan as changed in positions `from..to`; keeps it if it beats `threshold`.
+    fn try_commit(&mut self, from: usize, to: usize, threshold: f64, regroup: Regroup) -> bool {
+        let Some(estimate) = self.inc.estimate(self.p, &mut self.current, from, to, threshold, regroup) else {
+            return false;
+        };
+        if estimate.scalar(self.mu) >= threshold {
+            return false;
+        }
+        // The estimate's groups for `regroup` are in place: the exact walk keeps them.
+        let exact = self.inc.walk(self.p, &mut self.current, from, f64::INFINITY, Regroup::NONE);
+        debug_assert!(
+            exact.is_some_and(|c| (c.scalar(self.mu) - estimate.scalar(self.mu)).abs() <= 1e-9 * (1.0 + c.scalar(self.mu).abs())),
+            "the estimate {estimate:?} is not the walk's {exact:?}"
+        );
+        match exact {
             Some(cost) if cost.scalar(self.mu) < threshold => {
-                self.inc.commit(&mut self.current, cost);
+                self.inc.commit(self.p, &mut self.current, cost);
                 debug_assert_eq!(
                     cost,
                     crate::evaluate::Evaluator::new(self.p).cost(self.p, &self.current.order, &self.current.groups),
@@ -371,7 +383,7 @@ impl<'p> Chain<'p> {
             self.saved.extend_from_slice(&self.current.groups[lo..hi]);
         }
         let rg = if regroup { Regroup::at(b) } else { Regroup::NONE };
-        if self.try_commit(a.min(b), threshold, rg) {
+        if self.try_commit(a.min(b), a.max(b) + 1, threshold, rg) {
             self.reposition(a.min(b), a.max(b));
         } else {
             move_within(&mut self.current.order, b, a);
@@ -385,7 +397,7 @@ impl<'p> Chain<'p> {
         let local = self.rng.random_bool(0.5);
         let (a, b) = self.two_positions(local);
         self.current.order.swap(a, b);
-        if self.try_commit(a.min(b), threshold, Regroup::NONE) {
+        if self.try_commit(a.min(b), a.max(b) + 1, threshold, Regroup::NONE) {
             self.reposition(a.min(b), a.max(b));
         } else {
             self.current.order.swap(a, b);
@@ -412,7 +424,7 @@ impl<'p> Chain<'p> {
             }
         };
         let old = std::mem::replace(&mut self.current.groups[slot], k);
-        if !self.try_commit(self.pos[i], threshold, Regroup::NONE) {
+        if !self.try_commit(self.pos[i], self.pos[i] + 1, threshold, Regroup::NONE) {
             self.current.groups[slot] = old;
         }
     }
@@ -429,7 +441,7 @@ impl<'p> Chain<'p> {
                 continue;
             }
             self.current.groups.swap(s1, s2);
-            if !self.try_commit(self.pos[i].min(self.pos[j]), threshold, Regroup::NONE) {
+            if !self.try_commit(self.pos[i].min(self.pos[j]), self.pos[i].max(self.pos[j]) + 1, threshold, Regroup::NONE) {
                 self.current.groups.swap(s1, s2);
             }
             return;
@@ -442,7 +454,7 @@ impl<'p> Chain<'p> {
         let b = (a + self.rng.random_range(1..=self.params.regroup_window)).min(m);
         self.saved.clear();
         self.saved.extend_from_slice(&self.current.groups);
-        if !self.try_commit(a, threshold, Regroup { from: a, to: b }) {
+        if !self.try_commit(a, b, threshold, Regroup { from: a, to: b }) {
             self.current.groups.copy_from_slice(&self.saved);
         }
     }
@@ -468,7 +480,7 @@ impl<'p> Chain<'p> {
         let mut groups = std::mem::take(&mut self.current.groups);
         self.inherit(i, j, &mut groups);
         self.current.groups = groups;
-        if self.try_commit(a.min(b), threshold, Regroup::NONE) {
+        if self.try_commit(a.min(b), a.max(b) + 1, threshold, Regroup::NONE) {
             self.reposition(a.min(b), a.max(b));
         } else {
             move_within(&mut self.current.order, b, a);
@@ -516,7 +528,7 @@ impl<'p> Chain<'p> {
         for &x in &string {
             self.current.groups[offsets[x]] = d;
         }
-        if self.try_commit(lo, threshold, Regroup::NONE) {
+        if self.try_commit(lo, hi + 1, threshold, Regroup::NONE) {
             self.reposition(lo, hi);
         } else {
             self.current.order[lo..=hi].copy_from_slice(&self.saved_order);
@@ -550,7 +562,7 @@ impl<'p> Chain<'p> {
                 self.current.groups.swap(ilo + t, nlo + t);
             }
         }
-        if self.try_commit(a.min(b), threshold, Regroup::NONE) {
+        if self.try_commit(a.min(b), a.max(b) + 1, threshold, Regroup::NONE) {
             self.reposition(a.min(b), a.max(b));
         } else {
             self.current.order.swap(a, b);
@@ -612,7 +624,7 @@ impl<'p> Chain<'p> {
         };
         swap_drone(&mut self.current.groups, &a_tail, a, b);
         swap_drone(&mut self.current.groups, &b_tail, b, a);
-        if self.try_commit(from, threshold, Regroup::NONE) {
+        if self.try_commit(from, self.current.order.len(), threshold, Regroup::NONE) {
             if let Some((lo, hi)) = reordered {
                 self.reposition(lo, hi);
             }
@@ -676,7 +688,7 @@ impl<'p> Chain<'p> {
                     }
                     None => Regroup::at(at),
                 };
-                if let Some(c) = self.inc.walk(p, &mut trial, at, best.0, regroup) {
+                if let Some(c) = self.inc.estimate(p, &mut trial, at, at + 1, best.0, regroup) {
                     let j = c.scalar(self.mu);
                     if j < best.0 {
                         saved.clear();
@@ -696,7 +708,7 @@ impl<'p> Chain<'p> {
             // A walk gives up only once its cost reaches the limit; every cost is finite (the
             // problem's accepted ranges), so with an infinite limit it always finishes.
             let cost = self.inc.walk(p, &mut trial, at, f64::INFINITY, regroup).expect("no threshold");
-            self.inc.commit(&mut trial, cost);
+            self.inc.commit(p, &mut trial, cost);
             gone[i] = false;
             for (k, &j) in trial.order.iter().enumerate().skip(at) {
                 at_of[j] = k;

@@ -1,6 +1,17 @@
 //! A plan under local search: order and groups plus walk snapshots every `block` positions, so
 //! a move that changes the plan from position `p` on is re-evaluated from the snapshot before
 //! `p` instead of from the start, and abandoned as soon as it cannot beat a threshold.
+//!
+//! A move usually changes a short run of positions only. Past that run the plan is the
+//! committed one, and there its cost is a max-plus linear function of where each drone stands
+//! and when it is free: a drone free at `f` that next flies mission `j` cannot be home before
+//! `f + approach + tail(j)`, where `tail(j)` is the longest chain of flights and waits from
+//! `j`'s start to the end of the plan, and the latest of these over the drones is `J_time`
+//! exactly. So [`Incremental::estimate`] walks only up to the first snapshot past the change
+//! and closes with the committed plan's tails (kept at every snapshot, see [`Tails`]): a move
+//! costs O(its span + block) instead of O(m). Its value differs from the walk's only in the
+//! rounding of the sums (a different order of additions), so accepted moves are walked in full
+//! once more: every committed cost stays bit-identical to the evaluation's.
 
 use crate::evaluate::{Cost, Nothing, Walk};
 use crate::problem::Problem;
@@ -14,7 +25,25 @@ pub(crate) struct Plan {
     pub j: f64,
     /// `marks[b]`: the walk before position `b * block`.
     marks: Vec<Walk>,
+    tails: Tails,
 }
+
+/// What the rest of the committed plan costs from each snapshot on, for [`Incremental::estimate`].
+#[derive(Debug, Clone, Default)]
+struct Tails {
+    /// Length of the committed order these were computed for.
+    len: usize,
+    /// Per mission: the longest time from its start to the last drone home.
+    tail: Vec<f64>,
+    /// Per snapshot `b` and drone `k` (`b * n + k`): the first mission `k` flies at or after
+    /// position `b * block`, or [`NO_MISSION`].
+    next: Vec<u32>,
+    /// Per snapshot `b`: the empty metres of every leg that leaves a mission at or after
+    /// position `b * block` (to its drone's next mission, or home).
+    rest: Vec<f64>,
+}
+
+const NO_MISSION: u32 = u32::MAX;
 
 /// Which positions pick their group afresh (the earliest-arriving drones) during a walk.
 #[derive(Debug, Clone, Copy)]
@@ -40,6 +69,8 @@ pub(crate) struct Incremental {
     arrivals: Vec<(f64, u32)>,
     /// Leftmost snapshot the last complete walk rewrote.
     pending_from: usize,
+    /// Per drone, the next mission during the backward pass of [`Incremental::commit`].
+    next: Vec<u32>,
 }
 
 impl Incremental {
@@ -53,6 +84,7 @@ impl Incremental {
             pending: vec![Walk::new(p); m / block + 1],
             arrivals: Vec::with_capacity(p.num_drones()),
             pending_from: usize::MAX,
+            next: vec![NO_MISSION; p.num_drones()],
         }
     }
 
@@ -63,6 +95,7 @@ impl Incremental {
             cost: Cost::default(),
             j: 0.0,
             marks: vec![Walk::new(p); p.num_missions() / self.block + 1],
+            tails: Tails::default(),
         };
         self.rebuild(p, &mut plan);
         plan
@@ -73,7 +106,7 @@ impl Incremental {
         // A walk gives up only once its cost reaches the limit; every cost is finite (the
         // problem's accepted ranges), so with an infinite limit it always finishes.
         let cost = self.walk(p, plan, 0, f64::INFINITY, Regroup::NONE).expect("no threshold");
-        self.commit(plan, cost);
+        self.commit(p, plan, cost);
     }
 
     /// Cost of `plan` as it stands, walking from the snapshot before position `from` (nothing
@@ -83,13 +116,50 @@ impl Incremental {
     pub fn walk(&mut self, p: &Problem, plan: &mut Plan, from: usize, limit: f64, regroup: Regroup) -> Option<Cost> {
         let len = plan.order.len();
         let b = from.min(len) / self.block;
+        if !self.advance(p, plan, b, len, true, limit, regroup) {
+            return None;
+        }
+        // A snapshot at the very end too: the next insertion may start exactly there.
+        if len % self.block == 0 {
+            self.pending[len / self.block].restore(&self.walk);
+        }
+        self.pending_from = b + 1;
+        Some(self.walk.finish(p, &mut Nothing))
+    }
+
+    /// [`Incremental::walk`]'s cost up to rounding, for a plan that differs from the committed
+    /// one only before position `to`: from `to` on, its entries are the committed ones from
+    /// `to - shift` on, where `shift` is how many missions longer the plan now is (0 for a
+    /// move, 1 for an insertion). Walks to the first snapshot past the change and closes with
+    /// the committed tails there.
+    pub fn estimate(&mut self, p: &Problem, plan: &mut Plan, from: usize, to: usize, limit: f64, regroup: Regroup) -> Option<Cost> {
+        let len = plan.order.len();
+        let old_len = plan.tails.len;
+        debug_assert!(len >= old_len && to >= len - old_len, "a plan at most as long as the committed one, changed before `to`");
+        let shift = len - old_len;
+        // The committed plan's first snapshot at or past the change.
+        let b_close = (to - shift).div_ceil(self.block);
+        let close_at = b_close * self.block + shift;
+        if close_at >= len {
+            return self.walk(p, plan, from, limit, regroup);
+        }
+        if !self.advance(p, plan, from.min(len) / self.block, close_at, false, limit, regroup) {
+            return None;
+        }
+        Some(self.close(p, &plan.tails, b_close))
+    }
+
+    /// Walks positions from the snapshot `b` up to (not including) `end`, storing snapshots
+    /// into `pending` if `marks`; `false` once `J` surely reaches `limit`.
+    #[allow(clippy::too_many_arguments)]
+    fn advance(&mut self, p: &Problem, plan: &mut Plan, b: usize, end: usize, marks: bool, limit: f64, regroup: Regroup) -> bool {
         let first = b * self.block;
         self.walk.restore(&plan.marks[b]);
         let offsets = p.offsets();
         // Counting down to the next snapshot instead of `at % block`: a division per step
         // would cost more than the step.
-        let mut next_mark = first + self.block;
-        for at in first..len {
+        let mut next_mark = if marks { first + self.block } else { usize::MAX };
+        for at in first..end {
             if at == next_mark {
                 self.pending[at / self.block].restore(&self.walk);
                 next_mark += self.block;
@@ -102,25 +172,78 @@ impl Incremental {
             self.walk.step(p, i, lo, &plan.groups[lo..hi], &mut Nothing);
             // Checked every few steps: reading back what `step` just stored stalls the pipeline.
             if at & 7 == 7 && self.walk.partial_cost(p, self.mu) >= limit {
-                return None;
+                return false;
             }
         }
-        // A snapshot at the very end too: the next insertion may start exactly there.
-        if len == next_mark {
-            self.pending[len / self.block].restore(&self.walk);
-        }
-        self.pending_from = b + 1;
-        Some(self.walk.finish(p, &mut Nothing))
+        true
     }
 
-    /// Makes the last complete walk's snapshots and cost the plan's own.
-    pub fn commit(&mut self, plan: &mut Plan, cost: Cost) {
+    /// The cost of the walk so far followed by the committed plan from snapshot `b` on.
+    fn close(&self, p: &Problem, tails: &Tails, b: usize) -> Cost {
+        let n = p.num_drones();
+        let next = &tails.next[b * n..(b + 1) * n];
+        let mut empty = self.walk.empty_legs + tails.rest[b];
+        let mut time = 0.0f64;
+        for (k, (d, &j)) in self.walk.drones.iter().zip(next).enumerate() {
+            if j != NO_MISSION {
+                let [leg, leg_time] = p.approach(d.node, j as usize);
+                empty += leg;
+                time = time.max(d.free + leg_time + tails.tail[j as usize]);
+            } else if d.node != p.depot_node(k) {
+                let back = p.home(d.node, k);
+                empty += back;
+                time = time.max(d.free + back / p.speed());
+            }
+        }
+        Cost { distance: p.total_loaded() + empty, time }
+    }
+
+    /// Makes the last complete walk's snapshots and cost the plan's own, and recomputes the
+    /// tails by one backward pass.
+    pub fn commit(&mut self, p: &Problem, plan: &mut Plan, cost: Cost) {
         let last = plan.order.len() / self.block;
         for b in self.pending_from..=last {
             plan.marks[b].restore(&self.pending[b]);
         }
         plan.cost = cost;
         plan.j = cost.scalar(self.mu);
+        self.tails(p, plan);
+    }
+
+    fn tails(&mut self, p: &Problem, plan: &mut Plan) {
+        let (n, len, offsets) = (p.num_drones(), plan.order.len(), p.offsets());
+        let t = &mut plan.tails;
+        t.len = len;
+        t.tail.resize(p.num_missions(), 0.0);
+        t.next.resize(plan.marks.len() * n, NO_MISSION);
+        t.rest.resize(plan.marks.len(), 0.0);
+        self.next.fill(NO_MISSION);
+        let service = p.pickup_time() + p.dropoff_time();
+        let mut rest = 0.0;
+        for at in (0..len).rev() {
+            let i = plan.order[at];
+            let at_y = p.delivery_node(i);
+            let mut longest = 0.0f64;
+            for &k in &plan.groups[offsets[i]..offsets[i + 1]] {
+                let j = self.next[k as usize];
+                let (leg, time) = if j != NO_MISSION {
+                    let [leg, leg_time] = p.approach(at_y, j as usize);
+                    (leg, leg_time + t.tail[j as usize])
+                } else {
+                    let back = p.home(at_y, k as usize);
+                    (back, back / p.speed())
+                };
+                rest += leg;
+                longest = longest.max(time);
+                self.next[k as usize] = i as u32;
+            }
+            t.tail[i] = service + p.carry_time(i) + longest;
+            if at % self.block == 0 {
+                let b = at / self.block;
+                t.next[b * n..(b + 1) * n].copy_from_slice(&self.next);
+                t.rest[b] = rest;
+            }
+        }
     }
 }
 
@@ -303,6 +426,65 @@ pub(crate) fn earliest_start_plan_by_scan(p: &Problem) -> Solution {
 mod tests {
     use super::*;
     use rand::{Rng, SeedableRng};
+
+    /// The estimate closed with the committed tails is the full walk's cost up to rounding,
+    /// after relocations, drone changes and insertions anywhere in random plans (closing at
+    /// every snapshot, and walking to the end near it), with and without service times.
+    #[test]
+    fn estimates_are_the_walks_cost() {
+        let mut rng = rand_pcg::Pcg64Mcg::seed_from_u64(5);
+        for round in 0..30 {
+            let (n, m) = (rng.random_range(1..8), rng.random_range(2..70));
+            let mut pt = || [rng.random_range(0.0..4.0), rng.random_range(0.0..4.0)];
+            let depots = (0..n).map(|_| pt()).collect();
+            let pickups: Vec<_> = (0..m).map(|_| pt()).collect();
+            let deliveries = (0..m).map(|_| pt()).collect();
+            let weights = (0..m).map(|i| (1 + i % n.min(3)) as f64).collect();
+            let service = if round % 2 == 0 { 0.0 } else { 0.7 };
+            let p = Problem::new(depots, pickups, deliveries, weights, 1.0, 0.5, service, 0.3).unwrap();
+            let order = crate::solvers::sampling::random_order(m, &mut rng);
+            let groups = crate::solvers::sampling::GroupSampler::new(n).assignment(&p, &mut rng);
+            let s = Solution { order, groups };
+            let mut inc = Incremental::new(&p, 0.2);
+            let mut plan = inc.plan(&p, s);
+            let close = |a: Cost, b: Cost| (a.distance - b.distance).abs() < 1e-9 && (a.time - b.time).abs() < 1e-9;
+            for _ in 0..60 {
+                let kind = rng.random_range(0..3);
+                let len = plan.order.len();
+                let (from, to) = match kind {
+                    0 => {
+                        let (a, b) = (rng.random_range(0..len), rng.random_range(0..len));
+                        let i = plan.order.remove(a);
+                        plan.order.insert(b, i);
+                        (a.min(b), a.max(b) + 1)
+                    }
+                    1 => {
+                        let at = rng.random_range(0..len);
+                        let i = plan.order[at];
+                        let o = p.offsets();
+                        let k = rng.random_range(0..n as u32);
+                        if !plan.groups[o[i]..o[i + 1]].contains(&k) {
+                            plan.groups[o[i]] = k;
+                        }
+                        (at, at + 1)
+                    }
+                    _ => {
+                        // Out and committed, then back in at a random place.
+                        let i = plan.order.remove(rng.random_range(0..len));
+                        inc.rebuild(&p, &mut plan);
+                        let at = rng.random_range(0..len);
+                        plan.order.insert(at, i);
+                        (at, at + 1)
+                    }
+                };
+                let estimate = inc.estimate(&p, &mut plan, from, to, f64::INFINITY, Regroup::NONE).unwrap();
+                let exact = inc.walk(&p, &mut plan, from, f64::INFINITY, Regroup::NONE).unwrap();
+                assert!(close(estimate, exact), "round {round} kind {kind}: {estimate:?} against {exact:?}");
+                assert_eq!(exact, crate::evaluate::Evaluator::new(&p).cost(&p, &plan.order, &plan.groups));
+                inc.commit(&p, &mut plan, exact);
+            }
+        }
+    }
 
     /// The one-pass choice of small groups is the selection's, including ties, from walks
     /// part-way through random plans.
