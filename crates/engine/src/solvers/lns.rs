@@ -209,10 +209,13 @@ struct Chain<'p> {
     saved: Vec<u32>,
     saved_groups: Vec<u32>,
     saved_order: Vec<usize>,
+    starts: Vec<f64>,
     mu: f64,
 }
 
 const CHECK_EVERY: u64 = 16;
+/// Iterations between two sorts of the order by start time (see [`Chain::sort_by_start`]).
+const SORT_EVERY: u64 = 256;
 
 impl<'p> Chain<'p> {
     /// Runs `budget` iterations (fewer if told to stop); `base` is the run's iteration count
@@ -261,6 +264,9 @@ impl<'p> Chain<'p> {
                         }
                     }
                 }
+            }
+            if it % SORT_EVERY == 0 {
+                self.sort_by_start();
             }
             let temperature = t0 * (t1 / t0).powf(fraction);
             costly = self.iterate(temperature, shared);
@@ -771,6 +777,30 @@ impl<'p> Chain<'p> {
         groups[lo..hi].copy_from_slice(&self.saved);
     }
 
+    /// Sorts the order by start time (ties kept in order). A drone's next mission never starts
+    /// before its previous one, so every drone flies the same missions in the same order: the
+    /// plan's schedule is unchanged. What changes is that missions near in time are near in
+    /// the order, so a move between them spans few positions and is cheap to evaluate.
+    fn sort_by_start(&mut self) {
+        let p = self.p;
+        let mut starts = Starts(std::mem::take(&mut self.starts));
+        starts.0.resize(p.num_missions(), 0.0);
+        let mut walk = Walk::new(p);
+        let offsets = p.offsets();
+        for &i in &self.current.order {
+            let (lo, hi) = (offsets[i], offsets[i + 1]);
+            walk.step(p, i, lo, &self.current.groups[lo..hi], &mut starts);
+        }
+        let order = &mut self.current.order;
+        if !order.is_sorted_by(|&a, &b| starts.0[a] <= starts.0[b]) {
+            order.sort_by(|&a, &b| starts.0[a].total_cmp(&starts.0[b]));
+            self.inc.rebuild(p, &mut self.current);
+            let m = self.current.order.len();
+            self.reposition(0, m - 1);
+        }
+        self.starts = starts.0;
+    }
+
     /// Up to `q` consecutive missions of the critical path: the chain of missions, each waiting
     /// for the last arrival of its group, that ends at the drone home last (`J_time`).
     fn critical(&mut self, q: usize) -> Vec<usize> {
@@ -857,6 +887,15 @@ impl Recorder for Latest {
             self.best = time;
             self.slot_drone[mission] = drone as u32;
         }
+    }
+}
+
+/// Records each mission's start.
+struct Starts(Vec<f64>);
+
+impl Recorder for Starts {
+    fn mission(&mut self, mission: usize, start: f64, _end: f64) {
+        self.0[mission] = start;
     }
 }
 
@@ -1041,6 +1080,7 @@ pub fn solve(
             saved: Vec::new(),
             saved_groups: Vec::new(),
             saved_order: Vec::new(),
+            starts: Vec::new(),
             mu,
         })
         .collect();
