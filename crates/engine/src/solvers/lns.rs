@@ -644,7 +644,6 @@ impl<'p> Chain<'p> {
     }
 
     fn ruin_recreate(&mut self, threshold: f64, shared: &Shared) {
-        let p = self.p;
         let m = self.current.order.len();
         let q = self.rng.random_range(2..=self.params.ruin_size.min(m));
         let kinds = 2 + u32::from(self.params.strings) + u32::from(self.params.critical);
@@ -657,6 +656,14 @@ impl<'p> Chain<'p> {
             2 if self.params.strings => self.strings(q),
             _ => self.critical(q),
         };
+        self.recreate(removed, threshold, shared);
+    }
+
+    /// Takes `removed` out of the plan and puts each back at the best of its candidate places;
+    /// keeps the result if it beats `threshold`.
+    fn recreate(&mut self, removed: Vec<usize>, threshold: f64, shared: &Shared) {
+        let p = self.p;
+        let m = self.current.order.len();
         let mut trial = self.current.clone();
         let mut gone = vec![false; p.num_missions()];
         for &i in &removed {
