@@ -34,7 +34,7 @@
 //!
 //! One iteration is one move evaluated; iterations are counted over all chains.
 
-use super::plan::{earliest_start_plan, Incremental, Plan, Regroup};
+use super::plan::{earliest_start_plan, Delta, Incremental, Plan, Regroup};
 use super::sampling::seeded;
 use super::{within, Limits, Observer, Progress, SolveOutput, REPORT_INTERVAL};
 use crate::evaluate::{Cost, Nothing, Recorder, Walk};
@@ -326,6 +326,11 @@ impl<'p> Chain<'p> {
         unreachable!("r < total")
     }
 
+    /// Whether a move with this delta surely cannot beat `threshold` (see [`Plan::bound_after`]).
+    fn pruned(&self, delta: &Delta, threshold: f64) -> bool {
+        self.current.bound_after(delta, self.mu).is_some_and(|bound| bound >= threshold)
+    }
+
     /// Evaluates the plan as changed in positions `from..to`; keeps it if it beats `threshold`.
     fn try_commit(&mut self, from: usize, to: usize, threshold: f64, regroup: Regroup) -> bool {
         let Some(estimate) = self.inc.estimate(self.p, &mut self.current, from, to, threshold, regroup) else {
@@ -381,6 +386,21 @@ impl<'p> Chain<'p> {
     fn relocate(&mut self, threshold: f64, regroup: bool) {
         let local = self.rng.random_bool(0.5);
         let (a, b) = self.two_positions(local);
+        if !regroup {
+            // Its drones stay: each leaves its route at `a` and joins it at `b`.
+            let i = self.current.order[a];
+            let before = if a < b { b + 1 } else { b };
+            let mut delta = Delta::default();
+            let (lo, hi) = self.group_range(i);
+            self.inc.routes(self.p, &mut self.current);
+            for &k in &self.current.groups[lo..hi] {
+                self.current.take_out(self.p, i, k, &mut delta);
+                self.current.put_in(self.p, i, k, before, &self.pos, &mut delta);
+            }
+            if self.pruned(&delta, threshold) {
+                return;
+            }
+        }
         move_within(&mut self.current.order, a, b);
         let i = self.current.order[b];
         let (lo, hi) = self.group_range(i);
@@ -402,6 +422,23 @@ impl<'p> Chain<'p> {
     fn swap(&mut self, threshold: f64) {
         let local = self.rng.random_bool(0.5);
         let (a, b) = self.two_positions(local);
+        let (i, j) = (self.current.order[a], self.current.order[b]);
+        let ((ilo, ihi), (jlo, jhi)) = (self.group_range(i), self.group_range(j));
+        self.inc.routes(self.p, &mut self.current);
+        let g = &self.current.groups;
+        if !g[ilo..ihi].iter().any(|k| g[jlo..jhi].contains(k)) {
+            // No drone flies both: each mission's drones only see it move.
+            let mut delta = Delta::default();
+            for (x, at, (lo, hi)) in [(i, b, (ilo, ihi)), (j, a, (jlo, jhi))] {
+                for &k in &g[lo..hi] {
+                    self.current.take_out(self.p, x, k, &mut delta);
+                    self.current.put_in(self.p, x, k, at, &self.pos, &mut delta);
+                }
+            }
+            if self.pruned(&delta, threshold) {
+                return;
+            }
+        }
         self.current.order.swap(a, b);
         if self.try_commit(a.min(b), a.max(b) + 1, threshold, Regroup::NONE) {
             self.reposition(a.min(b), a.max(b));
@@ -429,6 +466,13 @@ impl<'p> Chain<'p> {
                 break k;
             }
         };
+        let mut delta = Delta::default();
+        self.inc.routes(self.p, &mut self.current);
+        self.current.take_out(self.p, i, self.current.groups[slot], &mut delta);
+        self.current.put_in(self.p, i, k, self.pos[i], &self.pos, &mut delta);
+        if self.pruned(&delta, threshold) {
+            return;
+        }
         let old = std::mem::replace(&mut self.current.groups[slot], k);
         if !self.try_commit(self.pos[i], self.pos[i] + 1, threshold, Regroup::NONE) {
             self.current.groups[slot] = old;
@@ -482,10 +526,22 @@ impl<'p> Chain<'p> {
         let (lo, hi) = self.group_range(i);
         self.saved_groups.clear();
         self.saved_groups.extend_from_slice(&self.current.groups[lo..hi]);
-        move_within(&mut self.current.order, a, b);
+        let mut delta = Delta::default();
+        self.inc.routes(self.p, &mut self.current);
+        for &k in &self.saved_groups {
+            self.current.take_out(self.p, i, k, &mut delta);
+        }
         let mut groups = std::mem::take(&mut self.current.groups);
         self.inherit(i, j, &mut groups);
         self.current.groups = groups;
+        for &k in &self.current.groups[lo..hi] {
+            self.current.put_in(self.p, i, k, pj + 1, &self.pos, &mut delta);
+        }
+        if self.pruned(&delta, threshold) {
+            self.current.groups[lo..hi].copy_from_slice(&self.saved_groups);
+            return;
+        }
+        move_within(&mut self.current.order, a, b);
         if self.try_commit(a.min(b), a.max(b) + 1, threshold, Regroup::NONE) {
             self.reposition(a.min(b), a.max(b));
         } else {

@@ -37,7 +37,24 @@ struct Tails {
     tail: Vec<f64>,
     /// Per snapshot `b` and drone `k` (`b * n + k`): the first mission `k` flies at or after
     /// position `b * block`, or [`NO_MISSION`].
-    next: Vec<u32>,
+    first_after: Vec<u32>,
+    /// Per slot of the flat groups: the mission its drone flies before and after this one
+    /// ([`NO_MISSION`]: its depot).
+    before: Vec<u32>,
+    after: Vec<u32>,
+    /// Per drone, the missions it flies in order.
+    routes: Vec<Vec<u32>>,
+    /// One longest chain of flights and waits (its length is `J_time`): per mission whether it
+    /// is on it, per slot whether the chain enters the slot's mission along its drone's route
+    /// (from the previous mission or the depot), or leaves it to that drone's depot.
+    on_path: Vec<bool>,
+    enters: Vec<bool>,
+    leaves: Vec<bool>,
+    /// The missions on that chain and the slots marked, to clear them cheaply.
+    path: Vec<usize>,
+    marked: Vec<usize>,
+    /// Whether the routes and the chain are older than the last commit.
+    routes_stale: bool,
     /// Per snapshot `b`: the empty metres of every leg that leaves a mission at or after
     /// position `b * block` (to its drone's next mission, or home).
     rest: Vec<f64>,
@@ -69,8 +86,9 @@ pub(crate) struct Incremental {
     arrivals: Vec<(f64, u32)>,
     /// Leftmost snapshot the last complete walk rewrote.
     pending_from: usize,
-    /// Per drone, the next mission during the backward pass of [`Incremental::commit`].
+    /// Per drone, the next mission and its slot during the backward pass of [`Incremental::commit`].
     next: Vec<u32>,
+    next_slot: Vec<usize>,
 }
 
 impl Incremental {
@@ -85,6 +103,7 @@ impl Incremental {
             arrivals: Vec::with_capacity(p.num_drones()),
             pending_from: usize::MAX,
             next: vec![NO_MISSION; p.num_drones()],
+            next_slot: vec![usize::MAX; p.num_drones()],
         }
     }
 
@@ -181,7 +200,7 @@ impl Incremental {
     /// The cost of the walk so far followed by the committed plan from snapshot `b` on.
     fn close(&self, p: &Problem, tails: &Tails, b: usize) -> Cost {
         let n = p.num_drones();
-        let next = &tails.next[b * n..(b + 1) * n];
+        let next = &tails.first_after[b * n..(b + 1) * n];
         let mut empty = self.walk.empty_legs + tails.rest[b];
         let mut time = 0.0f64;
         for (k, (d, &j)) in self.walk.drones.iter().zip(next).enumerate() {
@@ -210,12 +229,14 @@ impl Incremental {
         self.tails(p, plan);
     }
 
+    /// The backward pass: each mission's tail, and what follows each snapshot.
     fn tails(&mut self, p: &Problem, plan: &mut Plan) {
         let (n, len, offsets) = (p.num_drones(), plan.order.len(), p.offsets());
         let t = &mut plan.tails;
         t.len = len;
+        t.routes_stale = true;
         t.tail.resize(p.num_missions(), 0.0);
-        t.next.resize(plan.marks.len() * n, NO_MISSION);
+        t.first_after.resize(plan.marks.len() * n, NO_MISSION);
         t.rest.resize(plan.marks.len(), 0.0);
         self.next.fill(NO_MISSION);
         let service = p.pickup_time() + p.dropoff_time();
@@ -225,24 +246,186 @@ impl Incremental {
             let at_y = p.delivery_node(i);
             let mut longest = 0.0f64;
             for &k in &plan.groups[offsets[i]..offsets[i + 1]] {
-                let j = self.next[k as usize];
+                let k = k as usize;
+                let j = self.next[k];
                 let (leg, time) = if j != NO_MISSION {
                     let [leg, leg_time] = p.approach(at_y, j as usize);
                     (leg, leg_time + t.tail[j as usize])
                 } else {
-                    let back = p.home(at_y, k as usize);
+                    let back = p.home(at_y, k);
                     (back, back / p.speed())
                 };
                 rest += leg;
                 longest = longest.max(time);
-                self.next[k as usize] = i as u32;
+                self.next[k] = i as u32;
             }
             t.tail[i] = service + p.carry_time(i) + longest;
             if at % self.block == 0 {
                 let b = at / self.block;
-                t.next[b * n..(b + 1) * n].copy_from_slice(&self.next);
+                t.first_after[b * n..(b + 1) * n].copy_from_slice(&self.next);
                 t.rest[b] = rest;
             }
+        }
+    }
+
+    /// The committed plan's routes and one longest chain, for [`Plan::take_out`] and
+    /// [`Plan::put_in`]: computed when first asked for after a commit (the recreate commits
+    /// many plans that no move looks at this way).
+    pub fn routes(&mut self, p: &Problem, plan: &mut Plan) {
+        if !plan.tails.routes_stale {
+            return;
+        }
+        let (n, offsets) = (p.num_drones(), p.offsets());
+        let t = &mut plan.tails;
+        t.routes_stale = false;
+        t.before.resize(p.group_slots(), NO_MISSION);
+        t.after.resize(p.group_slots(), NO_MISSION);
+        t.routes.resize(n, Vec::new());
+        t.routes.iter_mut().for_each(Vec::clear);
+        self.next.fill(NO_MISSION);
+        self.next_slot.fill(usize::MAX);
+        for &i in plan.order.iter().rev() {
+            for (slot, &k) in (offsets[i]..).zip(&plan.groups[offsets[i]..offsets[i + 1]]) {
+                let k = k as usize;
+                let j = self.next[k];
+                if j != NO_MISSION {
+                    t.before[self.next_slot[k]] = i as u32;
+                }
+                t.after[slot] = j;
+                t.routes[k].push(i as u32);
+                self.next[k] = i as u32;
+                self.next_slot[k] = slot;
+            }
+        }
+        for k in 0..n {
+            if self.next_slot[k] != usize::MAX {
+                t.before[self.next_slot[k]] = NO_MISSION;
+            }
+            t.routes[k].reverse();
+        }
+        self.trace(p, plan);
+    }
+
+    /// Marks one longest chain: from the depot leg that leads to the latest end, each time
+    /// along the leg whose tail is longest.
+    fn trace(&self, p: &Problem, plan: &mut Plan) {
+        let t = &mut plan.tails;
+        t.on_path.resize(p.num_missions(), false);
+        t.enters.resize(p.group_slots(), false);
+        t.leaves.resize(p.group_slots(), false);
+        for &i in &t.path {
+            t.on_path[i] = false;
+        }
+        for &s in &t.marked {
+            t.enters[s] = false;
+            t.leaves[s] = false;
+        }
+        t.path.clear();
+        t.marked.clear();
+        let offsets = p.offsets();
+        let slot_of = |groups: &[u32], i: usize, k: usize| offsets[i] + groups[offsets[i]..offsets[i + 1]].iter().position(|&d| d as usize == k).expect("the drone flies it");
+        let mut best: Option<(f64, usize, usize)> = None;
+        for k in 0..p.num_drones() {
+            let j = self.next[k];
+            if j != NO_MISSION {
+                let time = p.approach(p.depot_node(k), j as usize)[1] + t.tail[j as usize];
+                if best.is_none_or(|b| time > b.0) {
+                    best = Some((time, k, j as usize));
+                }
+            }
+        }
+        let Some((_, k, mut i)) = best else { return };
+        let s = slot_of(&plan.groups, i, k);
+        t.enters[s] = true;
+        t.marked.push(s);
+        loop {
+            t.on_path[i] = true;
+            t.path.push(i);
+            let at_y = p.delivery_node(i);
+            let mut best = (f64::NEG_INFINITY, usize::MAX);
+            for s in offsets[i]..offsets[i + 1] {
+                let j = t.after[s];
+                let time = if j != NO_MISSION {
+                    p.approach(at_y, j as usize)[1] + t.tail[j as usize]
+                } else {
+                    p.home(at_y, plan.groups[s] as usize) / p.speed()
+                };
+                if time > best.0 {
+                    best = (time, s);
+                }
+            }
+            let s = best.1;
+            let j = t.after[s];
+            if j == NO_MISSION {
+                t.leaves[s] = true;
+                t.marked.push(s);
+                return;
+            }
+            let k = plan.groups[s] as usize;
+            let next = slot_of(&plan.groups, j as usize, k);
+            t.enters[next] = true;
+            t.marked.push(next);
+            i = j as usize;
+        }
+    }
+}
+
+/// What a move does to `J_dist`, and whether it breaks the committed plan's longest chain,
+/// summed leg by leg from the committed routes (see [`Plan::take_out`], [`Plan::put_in`]).
+#[derive(Debug, Clone, Copy, Default)]
+pub(crate) struct Delta {
+    pub distance: f64,
+    pub breaks_path: bool,
+}
+
+impl Plan {
+    fn slot(&self, p: &Problem, i: usize, k: u32) -> usize {
+        let o = p.offsets();
+        o[i] + self.groups[o[i]..o[i + 1]].iter().position(|&d| d == k).expect("the drone flies it")
+    }
+
+    /// Metres from mission `u`'s delivery (or drone `k`'s depot) to mission `w`'s pickup (or
+    /// back to the depot).
+    fn leg(p: &Problem, u: u32, w: u32, k: u32) -> f64 {
+        let node = if u == NO_MISSION { p.depot_node(k as usize) } else { p.delivery_node(u as usize) };
+        if w == NO_MISSION {
+            p.home(node, k as usize)
+        } else {
+            p.approach(node, w as usize)[0]
+        }
+    }
+
+    /// Mission `i` leaves drone `k`'s route (as committed; [`Incremental::routes`] first).
+    pub fn take_out(&self, p: &Problem, i: usize, k: u32, d: &mut Delta) {
+        debug_assert!(!self.tails.routes_stale, "routes asked for before they were computed");
+        let s = self.slot(p, i, k);
+        let (u, w) = (self.tails.before[s], self.tails.after[s]);
+        let me = i as u32;
+        d.distance += Self::leg(p, u, w, k) - Self::leg(p, u, me, k) - Self::leg(p, me, w, k);
+        d.breaks_path |= self.tails.on_path[i];
+    }
+
+    /// Mission `i` joins drone `k`'s route right after the missions `k` flies at committed
+    /// positions before `before` (`pos`: committed positions), `i` itself left out of it.
+    pub fn put_in(&self, p: &Problem, i: usize, k: u32, before: usize, pos: &[usize], d: &mut Delta) {
+        let route = &self.tails.routes[k as usize];
+        let at = route.partition_point(|&x| pos[x as usize] < before);
+        let me = i as u32;
+        let mut earlier = route[..at].iter().rev().copied().filter(|&x| x != me);
+        let mut later = route[at..].iter().copied().filter(|&x| x != me);
+        let (u, w) = (earlier.next().unwrap_or(NO_MISSION), later.next().unwrap_or(NO_MISSION));
+        d.distance += Self::leg(p, u, me, k) + Self::leg(p, me, w, k) - Self::leg(p, u, w, k);
+        d.breaks_path |= if w != NO_MISSION { self.tails.enters[self.slot(p, w as usize, k)] } else { u != NO_MISSION && self.tails.leaves[self.slot(p, u as usize, k)] };
+    }
+
+    /// A lower bound on `J` after a move with this delta, if it is known to be one: when the
+    /// move keeps the longest chain whole, `J_time` cannot fall (that chain is still there),
+    /// and `J_dist` changes by exactly `delta.distance` (up to rounding).
+    pub fn bound_after(&self, delta: &Delta, mu: f64) -> Option<f64> {
+        if delta.breaks_path && mu < 1.0 {
+            None
+        } else {
+            Some(mu * (self.cost.distance + delta.distance) + (1.0 - mu) * self.cost.time)
         }
     }
 }
@@ -484,6 +667,65 @@ mod tests {
                 inc.commit(&p, &mut plan, exact);
             }
         }
+    }
+
+    /// The delta summed from the committed routes is the change in `J_dist`, and a move that
+    /// keeps the longest chain whole never lowers `J_time`: relocations with new drones and
+    /// drone changes in random plans, checked against full walks.
+    #[test]
+    fn deltas_are_exact_and_an_intact_longest_chain_keeps_the_makespan() {
+        let mut rng = rand_pcg::Pcg64Mcg::seed_from_u64(8);
+        let mut intact = 0;
+        for round in 0..40 {
+            let (n, m) = (rng.random_range(1..7), rng.random_range(2..40));
+            let mut pt = || [rng.random_range(0.0..4.0), rng.random_range(0.0..4.0)];
+            let depots = (0..n).map(|_| pt()).collect();
+            let pickups: Vec<_> = (0..m).map(|_| pt()).collect();
+            let deliveries = (0..m).map(|_| pt()).collect();
+            let weights = (0..m).map(|i| (1 + i % n.min(3)) as f64).collect();
+            let service = if round % 2 == 0 { 0.0 } else { 0.4 };
+            let p = Problem::new(depots, pickups, deliveries, weights, 1.0, 0.5, service, 0.1).unwrap();
+            let order = crate::solvers::sampling::random_order(m, &mut rng);
+            let mut sampler = crate::solvers::sampling::GroupSampler::new(n);
+            let groups = sampler.assignment(&p, &mut rng);
+            let mut inc = Incremental::new(&p, 0.2);
+            let mut plan = inc.plan(&p, Solution { order, groups });
+            let o = p.offsets().to_vec();
+            for _ in 0..40 {
+                let mut pos = vec![0; m];
+                for (at, &i) in plan.order.iter().enumerate() {
+                    pos[i] = at;
+                }
+                let (a, b) = (rng.random_range(0..m), rng.random_range(0..m));
+                let i = plan.order[a];
+                let mut delta = Delta::default();
+                inc.routes(&p, &mut plan);
+                let old: Vec<u32> = plan.groups[o[i]..o[i + 1]].to_vec();
+                for &k in &old {
+                    plan.take_out(&p, i, k, &mut delta);
+                }
+                let mut new = old.clone();
+                if rng.random_bool(0.5) {
+                    sampler.draw(&mut rng, &mut new);
+                }
+                let before = if a < b { b + 1 } else { b };
+                for &k in &new {
+                    plan.put_in(&p, i, k, before, &pos, &mut delta);
+                }
+                let was = plan.cost;
+                let i = plan.order.remove(a);
+                plan.order.insert(b, i);
+                plan.groups[o[i]..o[i + 1]].copy_from_slice(&new);
+                let now = inc.walk(&p, &mut plan, 0, f64::INFINITY, Regroup::NONE).unwrap();
+                assert!((now.distance - was.distance - delta.distance).abs() < 1e-9, "round {round}: {now:?} {was:?} {delta:?}");
+                if !delta.breaks_path {
+                    intact += 1;
+                    assert!(now.time >= was.time - 1e-9, "round {round}: the chain was whole, yet {now:?} after {was:?}");
+                }
+                inc.commit(&p, &mut plan, now);
+            }
+        }
+        assert!(intact > 100, "too few moves kept the chain whole to check: {intact}");
     }
 
     /// The one-pass choice of small groups is the selection's, including ties, from walks
