@@ -143,6 +143,16 @@ enum Move {
     RuinRecreate,
 }
 
+/// What the committed routes tell of a move before it is walked (see [`Chain::screen`]).
+enum Screen {
+    /// It surely cannot beat the threshold.
+    Pruned,
+    /// It beats the threshold, and its `J` is known exactly.
+    Known,
+    /// Only a walk can tell.
+    Unknown,
+}
+
 /// Weights of the small moves; ruin-and-recreate (costly, but it escapes local optima) has
 /// its own rate.
 const MOVES: [(Move, u32); 10] = [
@@ -326,25 +336,34 @@ impl<'p> Chain<'p> {
         unreachable!("r < total")
     }
 
-    /// Whether a move with this delta surely cannot beat `threshold` (see [`Plan::bound_after`]).
-    fn pruned(&self, delta: &Delta, threshold: f64) -> bool {
-        self.current.bound_after(delta, self.mu).is_some_and(|bound| bound >= threshold)
+    /// What the committed routes tell of a move with this delta (see [`Plan::bound_after`]).
+    fn screen(&self, delta: &Delta, threshold: f64) -> Screen {
+        match self.current.bound_after(delta, self.mu) {
+            Some(bound) if bound >= threshold => Screen::Pruned,
+            // With mu = 1, J is J_dist and the bound is J itself (up to rounding).
+            Some(_) if self.mu == 1.0 => Screen::Known,
+            _ => Screen::Unknown,
+        }
     }
 
     /// Evaluates the plan as changed in positions `from..to`; keeps it if it beats `threshold`.
-    fn try_commit(&mut self, from: usize, to: usize, threshold: f64, regroup: Regroup) -> bool {
-        let Some(estimate) = self.inc.estimate(self.p, &mut self.current, from, to, threshold, regroup) else {
-            return false;
-        };
-        if estimate.scalar(self.mu) >= threshold {
-            return false;
+    /// `known`: the screen already knows its `J` beats `threshold`, so only the exact walk is left.
+    fn try_commit(&mut self, from: usize, to: usize, threshold: f64, regroup: Regroup, known: bool) -> bool {
+        if !known {
+            let Some(estimate) = self.inc.estimate(self.p, &mut self.current, from, to, threshold, regroup) else {
+                return false;
+            };
+            if estimate.scalar(self.mu) >= threshold {
+                return false;
+            }
+            if cfg!(debug_assertions) {
+                let exact = self.inc.walk(self.p, &mut self.current, from, f64::INFINITY, Regroup::NONE).expect("no threshold");
+                let (e, x) = (estimate.scalar(self.mu), exact.scalar(self.mu));
+                assert!((e - x).abs() <= 1e-9 * (1.0 + x.abs()), "the estimate {estimate:?} is not the walk's {exact:?}");
+            }
         }
         // The estimate's groups for `regroup` are in place: the exact walk keeps them.
         let exact = self.inc.walk(self.p, &mut self.current, from, f64::INFINITY, Regroup::NONE);
-        debug_assert!(
-            exact.is_some_and(|c| (c.scalar(self.mu) - estimate.scalar(self.mu)).abs() <= 1e-9 * (1.0 + c.scalar(self.mu).abs())),
-            "the estimate {estimate:?} is not the walk's {exact:?}"
-        );
         match exact {
             Some(cost) if cost.scalar(self.mu) < threshold => {
                 self.inc.commit(self.p, &mut self.current, cost);
@@ -386,6 +405,7 @@ impl<'p> Chain<'p> {
     fn relocate(&mut self, threshold: f64, regroup: bool) {
         let local = self.rng.random_bool(0.5);
         let (a, b) = self.two_positions(local);
+        let mut known = false;
         if !regroup {
             // Its drones stay: each leaves its route at `a` and joins it at `b`.
             let i = self.current.order[a];
@@ -397,8 +417,9 @@ impl<'p> Chain<'p> {
                 self.current.take_out(self.p, i, k, &mut delta);
                 self.current.put_in(self.p, i, k, before, &self.pos, &mut delta);
             }
-            if self.pruned(&delta, threshold) {
-                return;
+            match self.screen(&delta, threshold) {
+                Screen::Pruned => return,
+                s => known = matches!(s, Screen::Known),
             }
         }
         move_within(&mut self.current.order, a, b);
@@ -409,7 +430,7 @@ impl<'p> Chain<'p> {
             self.saved.extend_from_slice(&self.current.groups[lo..hi]);
         }
         let rg = if regroup { Regroup::at(b) } else { Regroup::NONE };
-        if self.try_commit(a.min(b), a.max(b) + 1, threshold, rg) {
+        if self.try_commit(a.min(b), a.max(b) + 1, threshold, rg, known) {
             self.reposition(a.min(b), a.max(b));
         } else {
             move_within(&mut self.current.order, b, a);
@@ -424,6 +445,7 @@ impl<'p> Chain<'p> {
         let (a, b) = self.two_positions(local);
         let (i, j) = (self.current.order[a], self.current.order[b]);
         let ((ilo, ihi), (jlo, jhi)) = (self.group_range(i), self.group_range(j));
+        let mut known = false;
         self.inc.routes(self.p, &mut self.current);
         let g = &self.current.groups;
         if !g[ilo..ihi].iter().any(|k| g[jlo..jhi].contains(k)) {
@@ -435,12 +457,13 @@ impl<'p> Chain<'p> {
                     self.current.put_in(self.p, x, k, at, &self.pos, &mut delta);
                 }
             }
-            if self.pruned(&delta, threshold) {
-                return;
+            match self.screen(&delta, threshold) {
+                Screen::Pruned => return,
+                s => known = matches!(s, Screen::Known),
             }
         }
         self.current.order.swap(a, b);
-        if self.try_commit(a.min(b), a.max(b) + 1, threshold, Regroup::NONE) {
+        if self.try_commit(a.min(b), a.max(b) + 1, threshold, Regroup::NONE, known) {
             self.reposition(a.min(b), a.max(b));
         } else {
             self.current.order.swap(a, b);
@@ -470,11 +493,12 @@ impl<'p> Chain<'p> {
         self.inc.routes(self.p, &mut self.current);
         self.current.take_out(self.p, i, self.current.groups[slot], &mut delta);
         self.current.put_in(self.p, i, k, self.pos[i], &self.pos, &mut delta);
-        if self.pruned(&delta, threshold) {
+        let screen = self.screen(&delta, threshold);
+        if matches!(screen, Screen::Pruned) {
             return;
         }
         let old = std::mem::replace(&mut self.current.groups[slot], k);
-        if !self.try_commit(self.pos[i], self.pos[i] + 1, threshold, Regroup::NONE) {
+        if !self.try_commit(self.pos[i], self.pos[i] + 1, threshold, Regroup::NONE, matches!(screen, Screen::Known)) {
             self.current.groups[slot] = old;
         }
     }
@@ -491,7 +515,7 @@ impl<'p> Chain<'p> {
                 continue;
             }
             self.current.groups.swap(s1, s2);
-            if !self.try_commit(self.pos[i].min(self.pos[j]), self.pos[i].max(self.pos[j]) + 1, threshold, Regroup::NONE) {
+            if !self.try_commit(self.pos[i].min(self.pos[j]), self.pos[i].max(self.pos[j]) + 1, threshold, Regroup::NONE, false) {
                 self.current.groups.swap(s1, s2);
             }
             return;
@@ -504,7 +528,7 @@ impl<'p> Chain<'p> {
         let b = (a + self.rng.random_range(1..=self.params.regroup_window)).min(m);
         self.saved.clear();
         self.saved.extend_from_slice(&self.current.groups);
-        if !self.try_commit(a, b, threshold, Regroup { from: a, to: b }) {
+        if !self.try_commit(a, b, threshold, Regroup { from: a, to: b }, false) {
             self.current.groups.copy_from_slice(&self.saved);
         }
     }
@@ -537,12 +561,13 @@ impl<'p> Chain<'p> {
         for &k in &self.current.groups[lo..hi] {
             self.current.put_in(self.p, i, k, pj + 1, &self.pos, &mut delta);
         }
-        if self.pruned(&delta, threshold) {
+        let screen = self.screen(&delta, threshold);
+        if matches!(screen, Screen::Pruned) {
             self.current.groups[lo..hi].copy_from_slice(&self.saved_groups);
             return;
         }
         move_within(&mut self.current.order, a, b);
-        if self.try_commit(a.min(b), a.max(b) + 1, threshold, Regroup::NONE) {
+        if self.try_commit(a.min(b), a.max(b) + 1, threshold, Regroup::NONE, matches!(screen, Screen::Known)) {
             self.reposition(a.min(b), a.max(b));
         } else {
             move_within(&mut self.current.order, b, a);
@@ -590,7 +615,7 @@ impl<'p> Chain<'p> {
         for &x in &string {
             self.current.groups[offsets[x]] = d;
         }
-        if self.try_commit(lo, hi + 1, threshold, Regroup::NONE) {
+        if self.try_commit(lo, hi + 1, threshold, Regroup::NONE, false) {
             self.reposition(lo, hi);
         } else {
             self.current.order[lo..=hi].copy_from_slice(&self.saved_order);
@@ -624,7 +649,7 @@ impl<'p> Chain<'p> {
                 self.current.groups.swap(ilo + t, nlo + t);
             }
         }
-        if self.try_commit(a.min(b), a.max(b) + 1, threshold, Regroup::NONE) {
+        if self.try_commit(a.min(b), a.max(b) + 1, threshold, Regroup::NONE, false) {
             self.reposition(a.min(b), a.max(b));
         } else {
             self.current.order.swap(a, b);
@@ -686,7 +711,7 @@ impl<'p> Chain<'p> {
         };
         swap_drone(&mut self.current.groups, &a_tail, a, b);
         swap_drone(&mut self.current.groups, &b_tail, b, a);
-        if self.try_commit(from, self.current.order.len(), threshold, Regroup::NONE) {
+        if self.try_commit(from, self.current.order.len(), threshold, Regroup::NONE, false) {
             if let Some((lo, hi)) = reordered {
                 self.reposition(lo, hi);
             }
