@@ -2,10 +2,12 @@
 its optimum, how far `lns` is above the optimum and how far the lower bound is below it.
 
 A result's gap is `(J - bound) / J`. With the optimum J* known, it splits into the plan's part
-`(J - J*) / J` and the bound's part `(J* - bound) / J`. Paper preset, mu = 0.2, seeds 3000...
-(never tuned on); `lns` gets `--lns-seconds` on one thread, `exact` (CP-SAT) `--exact-seconds`.
+`(J - J*) / J` and the bound's part `(J* - bound) / J`. Paper preset, mu = 0.2 (or `--mu`; with
+mu = 1 the bound is the assignment bound on `J_dist` alone, which is where its slack lies at
+large sizes), seeds 3000... (never tuned on); `lns` gets `--lns-seconds` on one thread, `exact`
+(CP-SAT) `--exact-seconds`.
 
-    .venv/bin/python benchmarks/bench_gap.py [--instances 6] [--sizes 3,8 4,8 4,10]
+    .venv/bin/python benchmarks/bench_gap.py [--instances 6] [--sizes 3,8 4,8 4,10] [--mu 0.2]
 """
 
 from __future__ import annotations
@@ -17,16 +19,16 @@ import sys
 FIRST_SEED = 3000
 
 
-def job(args: tuple[int, int, int, float, float]) -> dict:
+def job(args: tuple[int, int, int, float, float, float]) -> dict:
     import uvrp
     from uvrp.bounds import lower_bound
 
-    n, m, seed, lns_s, exact_s = args
+    n, m, seed, lns_s, exact_s, mu = args
     p = uvrp.generate("paper", n, m, seed)
-    lns = uvrp.solve(p, "lns", seed=seed, time_limit=lns_s, params={"threads": 1})
-    exact = uvrp.solve(p, "exact", seed=seed, time_limit=exact_s)
+    lns = uvrp.solve(p, "lns", mu=mu, seed=seed, time_limit=lns_s, params={"threads": 1})
+    exact = uvrp.solve(p, "exact", mu=mu, seed=seed, time_limit=exact_s)
     return {"size": f"{n},{m}", "seed": seed, "lns": lns.cost, "exact": exact.cost, "optimal": exact.optimal,
-            "bound": lower_bound(p).cost, "exact_s": exact.runtime_s}
+            "bound": lower_bound(p, mu).cost, "exact_s": exact.runtime_s}
 
 
 def main() -> None:
@@ -38,11 +40,12 @@ def main() -> None:
     ap.add_argument("--lns-seconds", type=float, default=1.0)
     ap.add_argument("--exact-seconds", type=float, default=60.0)
     ap.add_argument("--workers", type=int, default=1)
+    ap.add_argument("--mu", type=float, default=0.2)
     a = ap.parse_args()
     sizes = [tuple(map(int, s.split(","))) for s in a.sizes]
-    jobs = [(n, m, FIRST_SEED + k, a.lns_seconds, a.exact_seconds) for n, m in sizes for k in range(a.instances)]
+    jobs = [(n, m, FIRST_SEED + k, a.lns_seconds, a.exact_seconds, a.mu) for n, m in sizes for k in range(a.instances)]
     rows = ProcessRunner(a.workers).map(job, jobs)
-    print(f"{a.instances} paper-preset instances per size (seeds {FIRST_SEED}...), mu 0.2; lns {a.lns_seconds:g} s "
+    print(f"{a.instances} paper-preset instances per size (seeds {FIRST_SEED}...), mu {a.mu:g}; lns {a.lns_seconds:g} s "
           f"one thread, exact {a.exact_seconds:g} s; over the instances proven optimal")
     print("| size | proven | exact time mean / max (s) | lns above optimum mean / max | "
           "bound below optimum mean / max | share of lns's gap that is the bound's |")

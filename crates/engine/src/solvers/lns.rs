@@ -20,8 +20,22 @@
 //!   drones or the earliest-arriving ones, and `ruin_candidates / 2` random positions with the
 //!   earliest-arriving group there.
 //!
-//! Every move is evaluated exactly but incrementally (see [`super::plan`]) and abandoned as
-//! soon as its `J` surely exceeds the Metropolis threshold, which is drawn before the move.
+//! Every move is judged against the Metropolis threshold, drawn before the move, in up to three
+//! steps (see [`super::plan`]), each exact up to rounding and each cheaper than the next:
+//! 1. relocations, swaps of missions that share no drone, and drone changes are first screened
+//!    from the committed routes in O(group size): the change in `J_dist` is a sum of a few legs,
+//!    and a move that leaves one longest chain of the plan whole cannot lower `J_time`, so when
+//!    that bound already reaches the threshold the move is dropped (with mu = 1 the bound is
+//!    `J` itself);
+//! 2. the others are walked from the snapshot before the change to the first snapshot past it,
+//!    and closed with the committed plan's tails (the cost of the unchanged rest as a function
+//!    of where each drone stands and when it is free), abandoned as soon as `J` surely exceeds
+//!    the threshold;
+//! 3. a move that passes is walked to the end, so every committed cost is bit-identical to the
+//!    evaluation's.
+//!
+//! Every 256 iterations the order is sorted by start time, which leaves the schedule as it is
+//! but keeps missions near in time near in the order, so most moves span few positions.
 //! The temperature falls geometrically from `start_temperature` to `end_temperature` (both in
 //! units of `J / m` of the construction) over the run's iteration budget, or its time limit when
 //! only that is given.
