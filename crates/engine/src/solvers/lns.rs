@@ -17,8 +17,9 @@
 //!   neighbours by pickup; strings along drones' routes, as in SISR; or a run of the critical
 //!   path, the chain of waits that sets `J_time`), and reinsert each (in random order, or larger
 //!   groups first) at the best of: right after each of its nearest predecessors with their
-//!   drones or the earliest-arriving ones, and `ruin_candidates / 2` random positions with the
-//!   earliest-arriving group there.
+//!   drones or the earliest-arriving ones, right before each of its nearest successors with
+//!   their drones, and `ruin_candidates / 2` random positions with the earliest-arriving group
+//!   there.
 //!
 //! Every move is judged against the Metropolis threshold, drawn before the move, in up to three
 //! steps (see [`super::plan`]), each exact up to rounding and each cheaper than the next:
@@ -81,8 +82,9 @@ pub struct LnsParams {
     pub regroup_window: usize,
     /// Nearest predecessors (missions whose deliveries are nearest its pickup) after which a
     /// removed mission is tried back, each with their drones and with the earliest-arriving
-    /// ones, besides half of `ruin_candidates` random positions; 0: only `ruin_candidates`
-    /// random positions, in random order (the recreate as first written).
+    /// ones, and as many nearest successors (pickups nearest its delivery) before which it is
+    /// tried with their drones, besides half of `ruin_candidates` random positions; 0: only
+    /// `ruin_candidates` random positions, in random order (the recreate as first written).
     pub predecessors: usize,
     /// Whether some ruins remove strings along drones' routes (SISR).
     pub strings: bool,
@@ -228,6 +230,8 @@ struct Chain<'p> {
     neighbours: &'p [Vec<usize>],
     /// Per mission, the missions whose deliveries are nearest its pickup.
     predecessors: &'p [Vec<usize>],
+    /// Per mission, the missions whose pickups are nearest its delivery.
+    successors: &'p [Vec<usize>],
     scale: f64,
     params: &'p LnsParams,
     saved: Vec<u32>,
@@ -830,8 +834,9 @@ impl<'p> Chain<'p> {
 
     /// Where to try mission `i` back in a plan of `len` missions: right after each of its
     /// nearest predecessors still in the plan (a mission whose delivery is near `i`'s pickup),
-    /// once with that mission's drones and once with the earliest-arriving ones; and up to
-    /// half of `ruin_candidates` positions at random, with the earliest-arriving drones.
+    /// once with that mission's drones and once with the earliest-arriving ones; right before
+    /// each of its nearest successors (pickup near `i`'s delivery) with that mission's drones;
+    /// and up to half of `ruin_candidates` positions at random, with the earliest-arriving drones.
     fn candidates(&mut self, i: usize, len: usize, gone: &[bool], at_of: &[usize], out: &mut Vec<(usize, Option<usize>)>) {
         out.clear();
         // Without predecessors (the recreate as first written), all `ruin_candidates` are random.
@@ -840,6 +845,11 @@ impl<'p> Chain<'p> {
             if !gone[j] {
                 out.push((at_of[j] + 1, Some(j)));
                 out.push((at_of[j] + 1, None));
+            }
+        }
+        for &l in &self.successors[i] {
+            if !gone[l] {
+                out.push((at_of[l], Some(l)));
             }
         }
         if len < random {
@@ -1159,6 +1169,7 @@ pub fn solve(
     }
     let neighbours = pickup_neighbours(problem, params.ruin_size);
     let predecessors = nearest(problem.deliveries(), problem.pickups(), params.predecessors);
+    let successors = nearest(problem.pickups(), problem.deliveries(), params.predecessors);
     let slot_mission: Vec<usize> = (0..m).flat_map(|i| std::iter::repeat_n(i, problem.required(i))).collect();
     let scale = (plan.j / m as f64).max(1e-9);
     let mut pos = vec![0; m];
@@ -1177,6 +1188,7 @@ pub fn solve(
             slot_mission: slot_mission.clone(),
             neighbours: &neighbours,
             predecessors: &predecessors,
+            successors: &successors,
             scale,
             params,
             saved: Vec::new(),
