@@ -768,8 +768,11 @@ impl<'p> Chain<'p> {
         for &i in &removed {
             gone[i] = true;
         }
+        // Nothing before the first removed mission moves, so the walk starts there.
+        let first = removed.iter().map(|&i| self.pos[i]).min().unwrap_or(0);
         trial.order.retain(|&i| !gone[i]);
-        self.inc.rebuild(p, &mut trial);
+        let cost = self.inc.walk(p, &mut trial, first, f64::INFINITY, Regroup::NONE).expect("no threshold");
+        self.inc.commit(p, &mut trial, cost);
         // Where each mission stands in `trial.order` (stale for those not yet back).
         let mut at_of = vec![usize::MAX; p.num_missions()];
         for (at, &i) in trial.order.iter().enumerate() {
