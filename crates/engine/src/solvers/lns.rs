@@ -384,7 +384,7 @@ impl<'p> Chain<'p> {
         let exact = self.inc.walk(self.p, &mut self.current, from, f64::INFINITY, Regroup::NONE);
         match exact {
             Some(cost) if cost.scalar(self.mu) < threshold => {
-                self.inc.commit(self.p, &mut self.current, cost);
+                self.inc.commit_before(self.p, &mut self.current, cost, to);
                 debug_assert_eq!(
                     cost,
                     crate::evaluate::Evaluator::new(self.p).cost(self.p, &self.current.order, &self.current.groups),
@@ -823,7 +823,7 @@ impl<'p> Chain<'p> {
             // A walk gives up only once its cost reaches the limit; every cost is finite (the
             // problem's accepted ranges), so with an infinite limit it always finishes.
             let cost = self.inc.walk(p, &mut trial, at, f64::INFINITY, regroup).expect("no threshold");
-            self.inc.commit(p, &mut trial, cost);
+            self.inc.commit_before(p, &mut trial, cost, at + 1);
             gone[i] = false;
             for (k, &j) in trial.order.iter().enumerate().skip(at) {
                 at_of[j] = k;

@@ -220,19 +220,31 @@ impl Incremental {
     /// Makes the last complete walk's snapshots and cost the plan's own, and recomputes the
     /// tails by one backward pass.
     pub fn commit(&mut self, p: &Problem, plan: &mut Plan, cost: Cost) {
+        self.commit_before(p, plan, cost, plan.order.len());
+    }
+
+    /// [`Incremental::commit`] for a plan that changed only before position `to` (as for
+    /// [`Incremental::estimate`]): the tails from there on are the committed ones, so the
+    /// backward pass starts at the first snapshot past `to`.
+    pub fn commit_before(&mut self, p: &Problem, plan: &mut Plan, cost: Cost, to: usize) {
         let last = plan.order.len() / self.block;
         for b in self.pending_from..=last {
             plan.marks[b].restore(&self.pending[b]);
         }
         plan.cost = cost;
         plan.j = cost.scalar(self.mu);
-        self.tails(p, plan);
+        self.tails(p, plan, to);
     }
 
-    /// The backward pass: each mission's tail, and what follows each snapshot.
-    fn tails(&mut self, p: &Problem, plan: &mut Plan) {
+    /// The backward pass: each mission's tail, and what follows each snapshot, for positions
+    /// before the first snapshot at or past `to`; past it the committed tails are kept (moved
+    /// one position along where the plan grew by one mission before `to`).
+    fn tails(&mut self, p: &Problem, plan: &mut Plan, to: usize) {
         let (n, len, offsets) = (p.num_drones(), plan.order.len(), p.offsets());
         let t = &mut plan.tails;
+        let shift = len.wrapping_sub(t.len);
+        // Kept only for a plan as long as the committed one or one longer, changed before `to`.
+        let keep = t.tail.len() == p.num_missions() && shift <= 1 && to >= shift && to < len;
         t.len = len;
         t.routes_stale = true;
         t.tail.resize(p.num_missions(), 0.0);
@@ -241,7 +253,33 @@ impl Incremental {
         self.next.fill(NO_MISSION);
         let service = p.pickup_time() + p.dropoff_time();
         let mut rest = 0.0;
-        for at in (0..len).rev() {
+        let mut top = len;
+        if keep {
+            let b0 = to.div_ceil(self.block);
+            if shift == 1 {
+                // Snapshot `b` now stands one mission earlier in the committed order: add it.
+                for b in b0..=(len - 1) / self.block {
+                    let (fa, old_len) = (&mut t.first_after[b * n..(b + 1) * n], len - 1);
+                    if b * self.block == old_len {
+                        fa.fill(NO_MISSION);
+                        t.rest[b] = 0.0;
+                    }
+                    let i = plan.order[b * self.block];
+                    let at_y = p.delivery_node(i);
+                    for &k in &plan.groups[offsets[i]..offsets[i + 1]] {
+                        let j = fa[k as usize];
+                        t.rest[b] += if j != NO_MISSION { p.approach(at_y, j as usize)[0] } else { p.home(at_y, k as usize) };
+                        fa[k as usize] = i as u32;
+                    }
+                }
+            }
+            if b0 * self.block < len {
+                top = b0 * self.block;
+                self.next.copy_from_slice(&t.first_after[b0 * n..(b0 + 1) * n]);
+                rest = t.rest[b0];
+            }
+        }
+        for at in (0..top).rev() {
             let i = plan.order[at];
             let at_y = p.delivery_node(i);
             let mut longest = 0.0f64;
@@ -664,7 +702,17 @@ mod tests {
                 let exact = inc.walk(&p, &mut plan, from, f64::INFINITY, Regroup::NONE).unwrap();
                 assert!(close(estimate, exact), "round {round} kind {kind}: {estimate:?} against {exact:?}");
                 assert_eq!(exact, crate::evaluate::Evaluator::new(&p).cost(&p, &plan.order, &plan.groups));
+                // The tails kept past the change, as the solver commits, must stay those of a
+                // full backward pass.
+                inc.commit_before(&p, &mut plan, exact, to);
+                let kept = plan.tails.clone();
                 inc.commit(&p, &mut plan, exact);
+                let t = &plan.tails;
+                let near = |a: f64, b: f64| (a - b).abs() < 1e-9;
+                assert!(kept.tail.iter().zip(&t.tail).all(|(a, b)| near(*a, *b)), "round {round} kind {kind}: tails");
+                let blocks = plan.order.len().div_ceil(inc.block);
+                assert_eq!(kept.first_after[..blocks * n], t.first_after[..blocks * n], "round {round} kind {kind}");
+                assert!(kept.rest[..blocks].iter().zip(&t.rest[..blocks]).all(|(a, b)| near(*a, *b)), "round {round} kind {kind}: rest");
             }
         }
     }
