@@ -12,6 +12,12 @@
 //! costs O(its span + block) instead of O(m). Its value differs from the walk's only in the
 //! rounding of the sums (a different order of additions), so accepted moves are walked in full
 //! once more: every committed cost stays bit-identical to the evaluation's.
+//!
+//! Cheaper still, [`Plan::take_out`] and [`Plan::put_in`] sum what a move does to `J_dist` from
+//! the committed routes, leg by leg, and [`Plan::bound_after`] turns that into a lower bound on
+//! `J` when the move leaves one longest chain (traced along the tails) whole: that chain is
+//! still in the new plan, with the same flights, so `J_time` cannot fall. The routes and the
+//! chain are computed when first asked for after a commit ([`Incremental::routes`]).
 
 use crate::evaluate::{Cost, Nothing, Walk};
 use crate::problem::Problem;
@@ -38,6 +44,9 @@ struct Tails {
     /// Per snapshot `b` and drone `k` (`b * n + k`): the first mission `k` flies at or after
     /// position `b * block`, or [`NO_MISSION`].
     first_after: Vec<u32>,
+    /// Per snapshot `b`: the empty metres of every leg that leaves a mission at or after
+    /// position `b * block` (to its drone's next mission, or home).
+    rest: Vec<f64>,
     /// Per slot of the flat groups: the mission its drone flies before and after this one
     /// ([`NO_MISSION`]: its depot).
     before: Vec<u32>,
@@ -55,9 +64,6 @@ struct Tails {
     marked: Vec<usize>,
     /// Whether the routes and the chain are older than the last commit.
     routes_stale: bool,
-    /// Per snapshot `b`: the empty metres of every leg that leaves a mission at or after
-    /// position `b * block` (to its drone's next mission, or home).
-    rest: Vec<f64>,
 }
 
 const NO_MISSION: u32 = u32::MAX;
