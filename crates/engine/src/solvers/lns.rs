@@ -38,8 +38,8 @@
 //! Every 256 iterations the order is sorted by start time, which leaves the schedule as it is
 //! but keeps missions near in time near in the order, so most moves span few positions.
 //! The temperature falls geometrically from `start_temperature` to `end_temperature` (both in
-//! units of `J / m` of the construction) over the run's iteration budget, or its time limit when
-//! only that is given.
+//! units of `J / m` of the construction times `sqrt(100 / m)`) over the run's iteration budget,
+//! or its time limit when only that is given.
 //!
 //! `chains` independent chains run side by side on up to `threads` threads. Every
 //! `sync_every` iterations per chain they meet: the chain whose current plan is worst restarts
@@ -1174,7 +1174,10 @@ pub fn solve(
     let predecessors = nearest(problem.deliveries(), problem.pickups(), params.predecessors);
     let successors = nearest(problem.pickups(), problem.deliveries(), params.predecessors);
     let slot_mission: Vec<usize> = (0..m).flat_map(|i| std::iter::repeat_n(i, problem.required(i))).collect();
-    let scale = (plan.j / m as f64).max(1e-9);
+    // Larger instances want cooler runs than J / m alone gives (measured at 5 s: start 0.08
+    // instead of 0.2 was 0.4% better at m = 300 and 1% worse at m = 60 and 100), hence the
+    // factor sqrt(100 / m), 1 at m = 100.
+    let scale = (plan.j / m as f64).max(1e-9) * (100.0 / m as f64).sqrt();
     let mut pos = vec![0; m];
     for (at, &i) in plan.order.iter().enumerate() {
         pos[i] = at;
