@@ -464,10 +464,11 @@ impl<'p> Chain<'p> {
         let (i, j) = (self.current.order[a], self.current.order[b]);
         let ((ilo, ihi), (jlo, jhi)) = (self.group_range(i), self.group_range(j));
         let mut known = false;
-        self.inc.routes(self.p, &mut self.current);
         let g = &self.current.groups;
         if !g[ilo..ihi].iter().any(|k| g[jlo..jhi].contains(k)) {
             // No drone flies both: each mission's drones only see it move.
+            self.inc.routes(self.p, &mut self.current);
+            let g = &self.current.groups;
             let mut delta = Delta::default();
             for (x, at, (lo, hi)) in [(i, b, (ilo, ihi)), (j, a, (jlo, jhi))] {
                 for &k in &g[lo..hi] {

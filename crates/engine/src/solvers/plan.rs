@@ -654,6 +654,21 @@ mod tests {
     use super::*;
     use rand::{Rng, SeedableRng};
 
+    /// A random instance (fewer than `max_n` drones, 2 to `max_m - 1` missions needing 1-3 of
+    /// them, pickup time `service`) and a random plan for it.
+    fn random_plan(rng: &mut rand_pcg::Pcg64Mcg, max_n: usize, max_m: usize, service: f64) -> (Problem, Solution) {
+        let (n, m) = (rng.random_range(1..max_n), rng.random_range(2..max_m));
+        let mut pt = || [rng.random_range(0.0..4.0), rng.random_range(0.0..4.0)];
+        let depots = (0..n).map(|_| pt()).collect();
+        let pickups: Vec<_> = (0..m).map(|_| pt()).collect();
+        let deliveries = (0..m).map(|_| pt()).collect();
+        let weights = (0..m).map(|i| (1 + i % n.min(3)) as f64).collect();
+        let p = Problem::new(depots, pickups, deliveries, weights, 1.0, 0.5, service, 0.3).unwrap();
+        let order = crate::solvers::sampling::random_order(m, rng);
+        let groups = crate::solvers::sampling::GroupSampler::new(n).assignment(&p, rng);
+        (p, Solution { order, groups })
+    }
+
     /// The estimate closed with the committed tails is the full walk's cost up to rounding,
     /// after relocations, drone changes and insertions anywhere in random plans (closing at
     /// every snapshot, and walking to the end near it), with and without service times.
@@ -661,17 +676,8 @@ mod tests {
     fn estimates_are_the_walks_cost() {
         let mut rng = rand_pcg::Pcg64Mcg::seed_from_u64(5);
         for round in 0..30 {
-            let (n, m) = (rng.random_range(1..8), rng.random_range(2..70));
-            let mut pt = || [rng.random_range(0.0..4.0), rng.random_range(0.0..4.0)];
-            let depots = (0..n).map(|_| pt()).collect();
-            let pickups: Vec<_> = (0..m).map(|_| pt()).collect();
-            let deliveries = (0..m).map(|_| pt()).collect();
-            let weights = (0..m).map(|i| (1 + i % n.min(3)) as f64).collect();
-            let service = if round % 2 == 0 { 0.0 } else { 0.7 };
-            let p = Problem::new(depots, pickups, deliveries, weights, 1.0, 0.5, service, 0.3).unwrap();
-            let order = crate::solvers::sampling::random_order(m, &mut rng);
-            let groups = crate::solvers::sampling::GroupSampler::new(n).assignment(&p, &mut rng);
-            let s = Solution { order, groups };
+            let (p, s) = random_plan(&mut rng, 8, 70, if round % 2 == 0 { 0.0 } else { 0.7 });
+            let n = p.num_drones();
             let mut inc = Incremental::new(&p, 0.2);
             let mut plan = inc.plan(&p, s);
             let close = |a: Cost, b: Cost| (a.distance - b.distance).abs() < 1e-9 && (a.time - b.time).abs() < 1e-9;
@@ -731,19 +737,11 @@ mod tests {
         let mut rng = rand_pcg::Pcg64Mcg::seed_from_u64(8);
         let mut intact = 0;
         for round in 0..40 {
-            let (n, m) = (rng.random_range(1..7), rng.random_range(2..40));
-            let mut pt = || [rng.random_range(0.0..4.0), rng.random_range(0.0..4.0)];
-            let depots = (0..n).map(|_| pt()).collect();
-            let pickups: Vec<_> = (0..m).map(|_| pt()).collect();
-            let deliveries = (0..m).map(|_| pt()).collect();
-            let weights = (0..m).map(|i| (1 + i % n.min(3)) as f64).collect();
-            let service = if round % 2 == 0 { 0.0 } else { 0.4 };
-            let p = Problem::new(depots, pickups, deliveries, weights, 1.0, 0.5, service, 0.1).unwrap();
-            let order = crate::solvers::sampling::random_order(m, &mut rng);
+            let (p, s) = random_plan(&mut rng, 7, 40, if round % 2 == 0 { 0.0 } else { 0.4 });
+            let (n, m) = (p.num_drones(), p.num_missions());
             let mut sampler = crate::solvers::sampling::GroupSampler::new(n);
-            let groups = sampler.assignment(&p, &mut rng);
             let mut inc = Incremental::new(&p, 0.2);
-            let mut plan = inc.plan(&p, Solution { order, groups });
+            let mut plan = inc.plan(&p, s);
             let o = p.offsets().to_vec();
             for _ in 0..40 {
                 let mut pos = vec![0; m];
