@@ -16,6 +16,8 @@ import argparse
 import statistics
 import sys
 
+import args as argtypes
+
 FIRST_SEED = 3000
 
 
@@ -35,14 +37,14 @@ def main() -> None:
     from uvrp.experiments.runners import ProcessRunner
 
     ap = argparse.ArgumentParser()
-    ap.add_argument("--instances", type=int, default=6)
-    ap.add_argument("--sizes", nargs="+", default=["3,8", "4,8", "4,10"])
-    ap.add_argument("--lns-seconds", type=float, default=1.0)
-    ap.add_argument("--exact-seconds", type=float, default=60.0)
-    ap.add_argument("--workers", type=int, default=1)
-    ap.add_argument("--mu", type=float, default=0.2)
+    ap.add_argument("--instances", type=argtypes.count, default=6)
+    ap.add_argument("--sizes", nargs="+", type=argtypes.size, default=[(3, 8), (4, 8), (4, 10)])
+    ap.add_argument("--lns-seconds", type=argtypes.seconds, default=1.0)
+    ap.add_argument("--exact-seconds", type=argtypes.seconds, default=60.0)
+    ap.add_argument("--workers", type=argtypes.count, default=1)
+    ap.add_argument("--mu", type=argtypes.fraction, default=0.2)
     a = ap.parse_args()
-    sizes = [tuple(map(int, s.split(","))) for s in a.sizes]
+    sizes = a.sizes
     jobs = [(n, m, FIRST_SEED + k, a.lns_seconds, a.exact_seconds, a.mu) for n, m in sizes for k in range(a.instances)]
     rows = ProcessRunner(a.workers).map(job, jobs)
     print(f"{a.instances} paper-preset instances per size (seeds {FIRST_SEED}...), mu {a.mu:g}; lns {a.lns_seconds:g} s "

@@ -25,6 +25,8 @@ import argparse
 import statistics
 import sys
 
+import args as argtypes
+
 FIRST_SEED = 3000
 
 
@@ -48,12 +50,12 @@ def main() -> None:
     from uvrp.experiments.runners import ProcessRunner
 
     ap = argparse.ArgumentParser()
-    ap.add_argument("--instances", type=int, default=4)
-    ap.add_argument("--size", default="20,300")
-    ap.add_argument("--seconds", type=float, default=10.0)
-    ap.add_argument("--workers", type=int, default=2)
+    ap.add_argument("--instances", type=argtypes.count, default=4)
+    ap.add_argument("--size", type=argtypes.size, default=(20, 300))
+    ap.add_argument("--seconds", type=argtypes.seconds, default=10.0)
+    ap.add_argument("--workers", type=argtypes.count, default=2)
     a = ap.parse_args()
-    n, m = map(int, a.size.split(","))
+    n, m = a.size
     rows = ProcessRunner(a.workers).map(job, [(n, m, FIRST_SEED + k, a.seconds) for k in range(a.instances)])
     print(f"paper preset ({n},{m}), seeds {FIRST_SEED}..{FIRST_SEED + a.instances - 1}, lns {a.seconds:g} s per "
           "objective on one thread; shares are of J")
