@@ -12,7 +12,10 @@
 //!   pickup) with that mission's drones, alone or with the next one or two one-drone missions of
 //!   its drone (or-opt); swapped with the mission its predecessor's drone flies
 //!   next; 2-opt* between the routes of the two drones (their tails exchanged, reordering the
-//!   one order where needed);
+//!   one order where needed). With mu = 1, where `J` ignores when missions fly, a tail may
+//!   also follow a head that ends later in the order, so two routes can merge into one (the
+//!   distance optimum often flies few drones); with a time objective such a move serialises
+//!   two routes and is rarely worth its evaluation (measured in `benchmarks/RESULTS.md`);
 //! - ruin and recreate: remove 2..=`ruin_size` missions (random ones; a mission and its nearest
 //!   neighbours by pickup; strings along drones' routes, as in SISR; or a run of the critical
 //!   path, the chain of waits that sets `J_time`), and reinsert each (in random order, or larger
@@ -23,7 +26,8 @@
 //!
 //! Every move is judged against the Metropolis threshold, drawn before the move, in up to three
 //! steps (see [`super::plan`]), each exact up to rounding and each cheaper than the next:
-//! 1. relocations, swaps of missions that share no drone, and drone changes are first screened
+//! 1. relocations, swaps of missions that share no drone, drone changes, and (with mu = 1)
+//!    2-opt* that moves no group mission in the order are first screened
 //!    from the committed routes in O(group size): the change in `J_dist` is a sum of a few legs,
 //!    and a move that leaves one longest chain of the plan whole cannot lower `J_time`, so when
 //!    that bound already reaches the threshold the move is dropped (with mu = 1 the bound is
@@ -49,7 +53,7 @@
 //!
 //! One iteration is one move evaluated; iterations are counted over all chains.
 
-use super::plan::{earliest_start_plan, Delta, Incremental, Plan, Regroup};
+use super::plan::{earliest_start_plan, Delta, Incremental, Plan, Regroup, NO_MISSION};
 use super::sampling::seeded;
 use super::{within, Limits, Observer, Progress, SolveOutput, REPORT_INTERVAL};
 use crate::evaluate::{Cost, Nothing, Recorder, Walk};
@@ -691,34 +695,56 @@ impl<'p> Chain<'p> {
         let (jlo, jhi) = self.group_range(j);
         let b = self.current.groups[self.rng.random_range(ilo..ihi)];
         let a = self.current.groups[self.rng.random_range(jlo..jhi)];
-        if a == b || self.pos[j] >= self.pos[i] {
+        let (pi, pj) = (self.pos[i], self.pos[j]);
+        if a == b || (pj >= pi && self.mu < 1.0) {
             return;
         }
         let flies = |x: usize, k: u32, g: &[u32], o: &[usize]| g[o[x]..o[x + 1]].contains(&k);
         let offsets = self.p.offsets();
         let order = &self.current.order;
         let groups = &self.current.groups;
-        let b_head_last = order[..self.pos[i]].iter().rposition(|&x| flies(x, b, groups, offsets));
-        let a_tail: Vec<usize> = order[self.pos[j] + 1..].iter().copied().filter(|&x| flies(x, a, groups, offsets)).collect();
-        let b_tail: Vec<usize> = order[self.pos[i]..].iter().copied().filter(|&x| flies(x, b, groups, offsets)).collect();
+        let b_head_last = order[..pi].iter().rposition(|&x| flies(x, b, groups, offsets));
+        let a_tail: Vec<usize> = order[pj + 1..].iter().copied().filter(|&x| flies(x, a, groups, offsets)).collect();
+        let b_tail: Vec<usize> = order[pi..].iter().copied().filter(|&x| flies(x, b, groups, offsets)).collect();
         if a_tail.iter().any(|&x| flies(x, b, groups, offsets)) || b_tail.iter().any(|&x| flies(x, a, groups, offsets)) {
             return;
         }
-        // The positions reordered: a's missions among them go after b's head.
-        let reordered = match (b_head_last, a_tail.first()) {
-            (Some(h), Some(&first)) if h > self.pos[first] => Some((self.pos[first], h)),
-            _ => None,
-        };
-        if let Some((lo, hi)) = reordered {
+        // a flies its head to j, then b's tail from i; b its head, then a's tail. Where a tail
+        // starts before the head it now follows, its missions move (in their order) right after
+        // that head's last mission: positions lo..=hi are reordered.
+        let lo = pi.min(a_tail.first().map_or(usize::MAX, |&x| self.pos[x]));
+        let a_after = b_head_last.filter(|&h| a_tail.first().is_some_and(|&x| self.pos[x] < h));
+        let b_after = Some(pj).filter(|&h| h > pi);
+        let hi = a_after.max(b_after);
+        let key = |x: usize| self.exchange_key(x, (a, b), (pi, pj), (a_after, b_after));
+        // The screen sees the routes of `a` and `b` only: a group mission moved in the order
+        // may also change the order of its other drones' missions. It runs with mu = 1 only,
+        // where it is the whole evaluation; with a time objective an exchange mostly breaks
+        // the longest chain, and the routes it needs cost more than it saves (5-10% slower).
+        let moved_group = || hi.is_some_and(|hi| order[lo..=hi].iter().any(|&x| key(x) % 2 == 1 && self.p.required(x) > 1));
+        let mut known = false;
+        let mut screened = None;
+        if self.mu == 1.0 && !moved_group() {
+            self.inc.routes(self.p, &mut self.current);
+            let mut delta = Delta::default();
+            let last = |tail: &[usize], or: u32| tail.last().map_or(or, |&x| x as u32);
+            let af = a_tail.first().map_or(NO_MISSION, |&x| x as u32);
+            let bh = b_head_last.map_or(NO_MISSION, |h| self.current.order[h] as u32);
+            let ends = ((a, j as u32, af, last(&a_tail, j as u32)), (b, bh, i as u32, last(&b_tail, i as u32)));
+            self.current.exchange_tails(self.p, ends.0, ends.1, &mut delta);
+            match self.screen(&delta, threshold) {
+                Screen::Pruned => return,
+                s => known = matches!(s, Screen::Known),
+            }
+            screened = Some(delta);
+        }
+        if let Some(hi) = hi {
             self.saved_order.clear();
-            self.saved_order.extend_from_slice(&order[lo..=hi]);
-            let segment = &self.saved_order;
-            let stay = segment.iter().copied().filter(|&x| !flies(x, a, groups, offsets));
-            let go = segment.iter().copied().filter(|&x| flies(x, a, groups, offsets));
-            let new: Vec<usize> = stay.chain(go).collect();
+            self.saved_order.extend_from_slice(&self.current.order[lo..=hi]);
+            let mut new = self.saved_order.clone();
+            new.sort_by_cached_key(|&x| self.exchange_key(x, (a, b), (pi, pj), (a_after, b_after)));
             self.current.order[lo..=hi].copy_from_slice(&new);
         }
-        let from = self.pos[i].min(a_tail.first().map_or(usize::MAX, |&x| self.pos[x]));
         let swap_drone = |groups: &mut [u32], tail: &[usize], from: u32, to: u32| {
             for &x in tail {
                 for d in &mut groups[offsets[x]..offsets[x + 1]] {
@@ -730,16 +756,35 @@ impl<'p> Chain<'p> {
         };
         swap_drone(&mut self.current.groups, &a_tail, a, b);
         swap_drone(&mut self.current.groups, &b_tail, b, a);
-        if self.try_commit(from, self.current.order.len(), threshold, Regroup::NONE, false) {
-            if let Some((lo, hi)) = reordered {
+        if let (true, Some(d)) = (cfg!(debug_assertions), &screened) {
+            let (was, now) = (self.current.cost, self.inc.walk(self.p, &mut self.current, lo, f64::INFINITY, Regroup::NONE).expect("no threshold"));
+            assert!((now.distance - was.distance - d.distance).abs() <= 1e-9 * (1.0 + now.distance), "{now:?} after {was:?}, {d:?}");
+            assert!(d.breaks_path || now.time >= was.time - 1e-9 * (1.0 + now.time), "the chain was whole, yet {now:?} after {was:?}");
+        }
+        if self.try_commit(lo, self.current.order.len(), threshold, Regroup::NONE, known) {
+            if let Some(hi) = hi {
                 self.reposition(lo, hi);
             }
         } else {
             swap_drone(&mut self.current.groups, &a_tail, b, a);
             swap_drone(&mut self.current.groups, &b_tail, a, b);
-            if let Some((lo, hi)) = reordered {
+            if let Some(hi) = hi {
                 self.current.order[lo..=hi].copy_from_slice(&self.saved_order);
             }
+        }
+    }
+
+    /// Twice the position a mission takes in the order when drones `a` (flying `j` at `pj`) and
+    /// `b` (flying `i` at `pi`) exchange tails, plus one if it moves to right after the head it
+    /// now follows (`a_after`, `b_after`: that head's last position, if a tail starts before it).
+    fn exchange_key(&self, x: usize, (a, b): (u32, u32), (pi, pj): (usize, usize), (a_after, b_after): (Option<usize>, Option<usize>)) -> usize {
+        let o = self.p.offsets();
+        let flies = |k: u32| self.current.groups[o[x]..o[x + 1]].contains(&k);
+        let at = self.pos[x];
+        match (a_after, b_after) {
+            (Some(h), _) if at < h && at > pj && flies(a) => 2 * h + 1,
+            (_, Some(h)) if at < h && at >= pi && flies(b) => 2 * h + 1,
+            _ => 2 * at,
         }
     }
 
@@ -1288,17 +1333,7 @@ mod tests {
     use super::*;
     use crate::evaluate::Evaluator;
     use crate::solution::check;
-
-    fn instance(n: usize, m: usize, seed: u64) -> Problem {
-        let mut rng = seeded(seed);
-        let mut pt = || [rng.random_range(0.0..4.0), rng.random_range(0.0..4.0)];
-        let depots = (0..n).map(|_| pt()).collect();
-        let pickups = (0..m).map(|_| pt()).collect();
-        let deliveries = (0..m).map(|_| pt()).collect();
-        let mut rng = seeded(seed + 1);
-        let weights = (0..m).map(|_| rng.random_range(1..=3.min(n)) as f64).collect();
-        Problem::new(depots, pickups, deliveries, weights, 1.0, 0.5, 0.5, 0.25).unwrap()
-    }
+    use crate::solvers::sampling::instance;
 
     #[test]
     fn returns_a_valid_plan_whose_cost_is_exact_and_not_worse_than_the_construction() {
@@ -1383,6 +1418,23 @@ mod tests {
                         assert_eq!(solve(&p, &params, mu, seed, limits, None).solution, out.solution, "variant {v} n={n} m={m}");
                     }
                 }
+            }
+        }
+    }
+
+    /// The screened change of 2-opt* (in any order with mu = 1) is exact, and a whole longest
+    /// chain never lets the makespan fall: checked by the debug assertions in `tails_near` on
+    /// every exchange that is not pruned (`cargo test` builds them in), with one-drone and
+    /// group missions.
+    #[test]
+    fn tails_exchanges_in_any_order_are_screened_exactly() {
+        let params = LnsParams { ruin_rate: 0.0, ..LnsParams::default() };
+        for (n, m, seed) in [(5, 40, 31), (3, 25, 32), (8, 60, 33)] {
+            let p = instance(n, m, seed);
+            let one = Problem::new(p.depots().to_vec(), p.pickups().to_vec(), p.deliveries().to_vec(), vec![1.0; m], 1.0, 0.5, 0.0, 0.0).unwrap();
+            for (q, mu) in [(&p, 0.2), (&p, 1.0), (&one, 1.0), (&one, 0.5)] {
+                let out = solve(q, &params, mu, seed, Limits { max_iterations: Some(20_000), ..Limits::default() }, None);
+                check(q, &out.solution).unwrap();
             }
         }
     }

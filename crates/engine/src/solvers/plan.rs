@@ -66,7 +66,7 @@ struct Tails {
     routes_stale: bool,
 }
 
-const NO_MISSION: u32 = u32::MAX;
+pub(crate) const NO_MISSION: u32 = u32::MAX;
 
 /// Which positions pick their group afresh (the earliest-arriving drones) during a walk.
 #[derive(Debug, Clone, Copy)]
@@ -460,6 +460,25 @@ impl Plan {
         let (u, w) = (earlier.next().unwrap_or(NO_MISSION), later.next().unwrap_or(NO_MISSION));
         d.distance += Self::leg(p, u, me, k) + Self::leg(p, me, w, k) - Self::leg(p, u, w, k);
         d.breaks_path |= if w != NO_MISSION { self.tails.enters[self.slot(p, w as usize, k)] } else { u != NO_MISSION && self.tails.leaves[self.slot(p, u as usize, k)] };
+    }
+
+    /// Drones `a` and `b` exchange the rests of their committed routes (2-opt*): `a` flies its
+    /// route to `j`, then `b`'s from `i` to `b_end`; `b` flies its route to `bh`, then `a`'s from
+    /// `af` to `a_end` (`NO_MISSION`: none, or `bh` the depot). Each tail keeps its order.
+    #[allow(clippy::too_many_arguments)]
+    pub fn exchange_tails(&self, p: &Problem, (a, j, af, a_end): (u32, u32, u32, u32), (b, bh, i, b_end): (u32, u32, u32, u32), d: &mut Delta) {
+        debug_assert!(!self.tails.routes_stale, "routes asked for before they were computed");
+        let leg = |u, w, k| Self::leg(p, u, w, k);
+        d.distance += leg(j, i, a) + leg(bh, af, b) + leg(b_end, NO_MISSION, a) - leg(j, af, a) - leg(bh, i, b) - leg(b_end, NO_MISSION, b);
+        let t = &self.tails;
+        let mut breaks = t.enters[self.slot(p, i as usize, b)] || t.leaves[self.slot(p, b_end as usize, b)];
+        if af == NO_MISSION {
+            breaks |= t.leaves[self.slot(p, j as usize, a)];
+        } else {
+            d.distance += leg(a_end, NO_MISSION, b) - leg(a_end, NO_MISSION, a);
+            breaks |= t.enters[self.slot(p, af as usize, a)] || t.leaves[self.slot(p, a_end as usize, a)];
+        }
+        d.breaks_path |= breaks;
     }
 
     /// A lower bound on `J` after a move with this delta, if it is known to be one: when the

@@ -46,3 +46,16 @@ pub(crate) fn seeded(seed: u64) -> rand_pcg::Pcg64Mcg {
     use rand::SeedableRng;
     rand_pcg::Pcg64Mcg::seed_from_u64(seed)
 }
+
+/// A random instance on the paper's workspace with service times (for tests).
+#[cfg(test)]
+pub(crate) fn instance(n: usize, m: usize, seed: u64) -> Problem {
+    let mut rng = seeded(seed);
+    let mut pt = || [rng.random_range(0.0..4.0), rng.random_range(0.0..4.0)];
+    let depots = (0..n).map(|_| pt()).collect();
+    let pickups = (0..m).map(|_| pt()).collect();
+    let deliveries = (0..m).map(|_| pt()).collect();
+    let mut rng = seeded(seed + 1);
+    let weights = (0..m).map(|_| rng.random_range(1..=3.min(n)) as f64).collect();
+    Problem::new(depots, pickups, deliveries, weights, 1.0, 0.5, 0.5, 0.25).unwrap()
+}
