@@ -136,7 +136,7 @@ solver_params!(SagaParams, saga_fields, saga_defaults, [
 ]);
 solver_params!(LnsParams, lns_fields, lns_defaults, [
     iterations, chains, threads, sync_every, start_temperature, end_temperature, ruin_size,
-    ruin_candidates, ruin_rate, regroup_window, predecessors, strings, critical,
+    ruin_candidates, ruin_rate, regroup_window, string_length, predecessors, strings, critical,
 ]);
 
 fn random_checked(d: &Bound<'_, PyDict>) -> PyResult<RandomParams> {

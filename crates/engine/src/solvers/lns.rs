@@ -9,8 +9,8 @@
 //!   short window of positions with the earliest-arriving groups;
 //! - granular moves (as routing local search restricts moves to near neighbours): a mission
 //!   moved right after one of its `predecessors` (the missions whose deliveries are nearest its
-//!   pickup) with that mission's drones, alone or with the next one or two one-drone missions of
-//!   its drone (or-opt); swapped with the mission its predecessor's drone flies
+//!   pickup) with that mission's drones, alone or with up to `string_length - 1` next one-drone
+//!   missions of its drone (or-opt); swapped with the mission its predecessor's drone flies
 //!   next; 2-opt* between the routes of the two drones (their tails exchanged, reordering the
 //!   one order where needed). With mu = 1, where `J` ignores when missions fly, a tail may
 //!   also follow a head that ends later in the order, so two routes can merge into one (the
@@ -84,6 +84,8 @@ pub struct LnsParams {
     pub ruin_rate: f64,
     /// Longest run of positions one regroup move gives the earliest-arriving drones.
     pub regroup_window: usize,
+    /// Most missions one string move (or-opt) carries along a route to a near predecessor.
+    pub string_length: usize,
     /// Nearest predecessors (missions whose deliveries are nearest its pickup) after which a
     /// removed mission is tried back, each with their drones and with the earliest-arriving
     /// ones, and as many nearest successors (pickups nearest its delivery) before which it is
@@ -109,6 +111,7 @@ impl Default for LnsParams {
             ruin_candidates: 16,
             ruin_rate: 0.01,
             regroup_window: 8,
+            string_length: 16,
             predecessors: 8,
             strings: true,
             critical: true,
@@ -124,6 +127,7 @@ impl LnsParams {
         within("ruin_size", self.ruin_size, 2, 1000)?;
         within("ruin_candidates", self.ruin_candidates, 1, 100_000)?;
         within("regroup_window", self.regroup_window, 1, 1_000_000)?;
+        within("string_length", self.string_length, 2, 1_000_000)?;
         within("predecessors", self.predecessors, 0, 1000)?;
         if self.sync_every == 0 {
             return Err("sync_every: must be at least 1".into());
@@ -598,8 +602,10 @@ impl<'p> Chain<'p> {
         }
     }
 
-    /// Or-opt: a one-drone mission and the next one or two its drone flies (one-drone missions
-    /// too) move together right after a near predecessor of the first, to one of its drones.
+    /// Or-opt: a one-drone mission and the next ones its drone flies (one-drone missions too; in
+    /// all 2 to `string_length`, drawn uniformly) move together right after a near predecessor
+    /// of the first, to one of its drones. Strings up to 16 instead of 3 were 0.2-0.3% better at
+    /// (8, 100) with mu = 0.2 and mu = 1 (see `benchmarks/RESULTS.md`).
     fn string_near(&mut self, threshold: f64) {
         let Some((i, j)) = self.near_pair() else { return };
         let (ilo, ihi) = self.group_range(i);
@@ -607,7 +613,7 @@ impl<'p> Chain<'p> {
             return;
         }
         let k = self.current.groups[ilo];
-        let length = self.rng.random_range(2..=3);
+        let length = self.rng.random_range(2..=self.params.string_length);
         let offsets = self.p.offsets();
         let mut string = vec![i];
         for &x in &self.current.order[self.pos[i] + 1..] {
