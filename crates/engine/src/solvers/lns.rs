@@ -26,8 +26,8 @@
 //!
 //! Every move is judged against the Metropolis threshold, drawn before the move, in up to three
 //! steps (see [`super::plan`]), each exact up to rounding and each cheaper than the next:
-//! 1. relocations, swaps of missions that share no drone, drone changes, and (with mu = 1)
-//!    2-opt* that moves no group mission in the order are first screened
+//! 1. relocations, swaps of missions that share no drone, drone changes, or-opt strings, and
+//!    (with mu = 1) 2-opt* that moves no group mission in the order are first screened
 //!    from the committed routes in O(group size): the change in `J_dist` is a sum of a few legs,
 //!    and a move that leaves one longest chain of the plan whole cannot lower `J_time`, so when
 //!    that bound already reaches the threshold the move is dropped (with mu = 1 the bound is
@@ -633,7 +633,22 @@ impl<'p> Chain<'p> {
         }
         let (jlo, jhi) = self.group_range(j);
         let d = self.current.groups[self.rng.random_range(jlo..jhi)];
-        let (first, last, pj) = (self.pos[string[0]], self.pos[*string.last().unwrap()], self.pos[j]);
+        // Screened from the routes: the string is a run of k's route, of one-drone missions, so
+        // only the legs at its ends and after j change.
+        self.inc.routes(self.p, &mut self.current);
+        let mut delta = Delta::default();
+        let (s0, s1) = (string[0], *string.last().unwrap());
+        self.current.take_out_run(self.p, &string, k, &mut delta);
+        let after_j = match self.current.next_in_route(self.p, j, d) {
+            x if x == s0 as u32 => self.current.next_in_route(self.p, s1, k),
+            x => x,
+        };
+        self.current.put_run_between(self.p, (s0, s1), d, (j as u32, after_j), &mut delta);
+        let known = match self.screen(&delta, threshold) {
+            Screen::Pruned => return,
+            s => matches!(s, Screen::Known),
+        };
+        let (first, last, pj) = (self.pos[s0], self.pos[s1], self.pos[j]);
         let (lo, hi) = (first.min(pj + 1), last.max(pj));
         self.saved_order.clear();
         self.saved_order.extend_from_slice(&self.current.order[lo..=hi]);
@@ -644,7 +659,12 @@ impl<'p> Chain<'p> {
         for &x in &string {
             self.current.groups[offsets[x]] = d;
         }
-        if self.try_commit(lo, hi + 1, threshold, Regroup::NONE, false) {
+        if cfg!(debug_assertions) {
+            let (was, now) = (self.current.cost, self.inc.walk(self.p, &mut self.current, lo, f64::INFINITY, Regroup::NONE).expect("no threshold"));
+            assert!((now.distance - was.distance - delta.distance).abs() <= 1e-9 * (1.0 + now.distance), "{now:?} after {was:?}, {delta:?}");
+            assert!(delta.breaks_path || now.time >= was.time - 1e-9 * (1.0 + now.time), "the chain was whole, yet {now:?} after {was:?}");
+        }
+        if self.try_commit(lo, hi + 1, threshold, Regroup::NONE, known) {
             self.reposition(lo, hi);
         } else {
             self.current.order[lo..=hi].copy_from_slice(&self.saved_order);

@@ -441,12 +441,21 @@ impl Plan {
 
     /// Mission `i` leaves drone `k`'s route (as committed; [`Incremental::routes`] first).
     pub fn take_out(&self, p: &Problem, i: usize, k: u32, d: &mut Delta) {
+        self.take_out_run(p, &[i], k, d);
+    }
+
+    /// Missions `run`, consecutive in drone `k`'s committed route, leave it together.
+    pub fn take_out_run(&self, p: &Problem, run: &[usize], k: u32, d: &mut Delta) {
         debug_assert!(!self.tails.routes_stale, "routes asked for before they were computed");
-        let s = self.slot(p, i, k);
-        let (u, w) = (self.tails.before[s], self.tails.after[s]);
-        let me = i as u32;
-        d.distance += Self::leg(p, u, w, k) - Self::leg(p, u, me, k) - Self::leg(p, me, w, k);
-        d.breaks_path |= self.tails.on_path[i];
+        let (first, last) = (run[0], run[run.len() - 1]);
+        let (u, w) = (self.tails.before[self.slot(p, first, k)], self.tails.after[self.slot(p, last, k)]);
+        d.distance += Self::leg(p, u, w, k) - Self::leg(p, u, first as u32, k) - Self::leg(p, last as u32, w, k);
+        d.breaks_path |= run.iter().any(|&x| self.tails.on_path[x]);
+    }
+
+    /// The mission drone `k` flies after `i` in the committed routes (`NO_MISSION`: home).
+    pub fn next_in_route(&self, p: &Problem, i: usize, k: u32) -> u32 {
+        self.tails.after[self.slot(p, i, k)]
     }
 
     /// Mission `i` joins drone `k`'s route right after the missions `k` flies at committed
@@ -458,7 +467,16 @@ impl Plan {
         let mut earlier = route[..at].iter().rev().copied().filter(|&x| x != me);
         let mut later = route[at..].iter().copied().filter(|&x| x != me);
         let (u, w) = (earlier.next().unwrap_or(NO_MISSION), later.next().unwrap_or(NO_MISSION));
-        d.distance += Self::leg(p, u, me, k) + Self::leg(p, me, w, k) - Self::leg(p, u, w, k);
+        self.put_run_between(p, (i, i), k, (u, w), d);
+    }
+
+    /// Missions flown in a row from `first` to `last` join drone `k`'s route between `u` and `w`
+    /// (`NO_MISSION`: the depot), which follow each other in it once the missions the move takes
+    /// out are gone; the legs inside the run do not change.
+    pub fn put_run_between(&self, p: &Problem, (first, last): (usize, usize), k: u32, (u, w): (u32, u32), d: &mut Delta) {
+        d.distance += Self::leg(p, u, first as u32, k) + Self::leg(p, last as u32, w, k) - Self::leg(p, u, w, k);
+        // The leg u -> w may be new (missions between them left): then the committed leg into
+        // `w` (or out of `u`) ran through one of them, which flagged the chain if it was on it.
         d.breaks_path |= if w != NO_MISSION { self.tails.enters[self.slot(p, w as usize, k)] } else { u != NO_MISSION && self.tails.leaves[self.slot(p, u as usize, k)] };
     }
 
