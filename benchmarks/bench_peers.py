@@ -23,6 +23,8 @@ import math
 import statistics
 import sys
 
+import args as argtypes
+
 #: Held-out instance seeds start here.
 FIRST_SEED = 2000
 #: Integer distances for the peers: millimetres.
@@ -142,13 +144,13 @@ def main() -> None:
     from uvrp.experiments.runners import ProcessRunner
 
     ap = argparse.ArgumentParser()
-    ap.add_argument("--instances", type=int, default=3)
-    ap.add_argument("--sizes", nargs="+", default=["4,60", "8,100", "20,300"])
-    ap.add_argument("--budgets", nargs="+", type=float, default=[2.0, 10.0])
-    ap.add_argument("--workers", type=int, default=2)
+    ap.add_argument("--instances", type=argtypes.count, default=3)
+    ap.add_argument("--sizes", nargs="+", type=argtypes.size, default=[(4, 60), (8, 100), (20, 300)])
+    ap.add_argument("--budgets", nargs="+", type=argtypes.seconds, default=[2.0, 10.0])
+    ap.add_argument("--workers", type=argtypes.count, default=2)
     ap.add_argument("--mus", nargs="+", type=float, default=[1.0, 0.2], choices=[1.0, 0.2])
     a = ap.parse_args()
-    sizes = [tuple(map(int, s.split(","))) for s in a.sizes]
+    sizes = a.sizes
     jobs = [(n, m, FIRST_SEED + k, 1.0, t) for n, m in sizes for k in range(a.instances) for t in a.budgets
             if 1.0 in a.mus]
     jobs += [(n, m, FIRST_SEED + k, 0.2, max(a.budgets)) for n, m in sizes for k in range(a.instances)
@@ -166,7 +168,7 @@ def main() -> None:
                 missing = len(rs) - len(vs_or)
 
                 def cell(xs, missing=0):
-                    text = f"{statistics.mean(xs):.3f} [{min(xs):.3f}, {max(xs):.3f}]" if xs else "-"
+                    text = f"{statistics.mean(xs):.4f} [{min(xs):.4f}, {max(xs):.4f}]" if xs else "-"
                     return text + (f" ({missing} without a plan)" if missing else "")
 
                 if mu == 1.0:
