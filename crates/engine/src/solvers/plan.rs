@@ -483,7 +483,6 @@ impl Plan {
     /// Drones `a` and `b` exchange the rests of their committed routes (2-opt*): `a` flies its
     /// route to `j`, then `b`'s from `i` to `b_end`; `b` flies its route to `bh`, then `a`'s from
     /// `af` to `a_end` (`NO_MISSION`: none, or `bh` the depot). Each tail keeps its order.
-    #[allow(clippy::too_many_arguments)]
     pub fn exchange_tails(&self, p: &Problem, (a, j, af, a_end): (u32, u32, u32, u32), (b, bh, i, b_end): (u32, u32, u32, u32), d: &mut Delta) {
         debug_assert!(!self.tails.routes_stale, "routes asked for before they were computed");
         let leg = |u, w, k| Self::leg(p, u, w, k);
