@@ -1,18 +1,20 @@
 """Lower bounds that hold for every plan of an instance, and the gap of a plan to them.
 
 The engine computes bounds on `J_dist` and `J_time` separately (see `crates/engine/src/bounds.rs`
-for the arguments); a bound on `J` follows for any `mu`. The exact solver can prove a
-stronger bound on `J`, which is then carried in `proven`.
+for the arguments); a bound on `J` follows for any `mu`. On small instances the routes
+relaxation (`relaxation`) proves a stronger bound on `J` with CP-SAT, and the exact solver can
+prove one too; the better is carried in `proven`.
 
 Every bound here is valid whatever time it was given: a time limit only makes it weaker.
 """
 
 from __future__ import annotations
 
+import time
 from collections.abc import Callable
 from dataclasses import dataclass
 
-from . import _engine
+from . import _engine, relaxation
 from .errors import UvrpError
 from .evaluation import DEFAULT_MU, check_mu
 from .limits import MAX_TIME_LIMIT_S
@@ -27,7 +29,7 @@ class LowerBound:
     """Bound on J_time (s)."""
     mu: float = DEFAULT_MU
     proven: float | None = None
-    """A bound on J proven by the exact solver, if it ran."""
+    """A bound on J proven by CP-SAT (the routes relaxation or the exact solver), if one ran."""
 
     @property
     def cost(self) -> float:
@@ -42,20 +44,30 @@ class LowerBound:
         return max(0.0, (cost - self.cost) / cost)
 
     def with_proven(self, proven: float) -> LowerBound:
-        return LowerBound(self.distance, self.time, self.mu, proven)
+        """This bound with one more proven bound on J (the better of the two is kept)."""
+        best = proven if self.proven is None else max(proven, self.proven)
+        return LowerBound(self.distance, self.time, self.mu, best)
 
 
 def lower_bound(problem: Problem, mu: float = DEFAULT_MU, time_limit: float | None = None,
                 proceed: Callable[[], bool] | None = None) -> LowerBound:
-    """Bounds on `J_dist`, `J_time` and `J`. With `time_limit` (s) the engine stops its work by
-    then and returns the best bound so far; without, it caps its own work deterministically.
-    `proceed()` is asked about every 0.1 s; False stops the work early (still a valid bound)."""
+    """Bounds on `J_dist`, `J_time` and `J`. With `time_limit` (s) the engine, then the routes
+    relaxation on small instances, stop their work by then and return the best bound so far;
+    without, both cap their own work deterministically. `proceed()` is asked about every 0.1 s;
+    False stops the work early (still a valid bound)."""
     mu = check_mu(mu)
     if time_limit is not None and (isinstance(time_limit, bool) or not isinstance(time_limit, (int, float))
                                    or not 0.0 <= time_limit <= MAX_TIME_LIMIT_S):
         raise UvrpError(f"time_limit: must be a number of seconds in [0, {MAX_TIME_LIMIT_S:g}], got {time_limit!r}")
-    distance, time = _engine_bounds(problem, time_limit, proceed)
-    return LowerBound(distance, time, mu)
+    started = time.monotonic()
+    distance, time_bound = _engine_bounds(problem, time_limit, proceed)
+    bound = LowerBound(distance, time_bound, mu)
+    if relaxation.literals(problem) <= relaxation.MAX_LITERALS and (proceed is None or proceed()):
+        left = None if time_limit is None else time_limit - (time.monotonic() - started)
+        routes = relaxation.routes_bound(problem, mu, distance, time_bound, left, proceed)
+        if routes is not None:
+            bound = bound.with_proven(routes)
+    return bound
 
 
 def _engine_bounds(problem: Problem, time_limit: float | None, proceed: Callable[[], bool] | None = None) -> tuple[float, float]:

@@ -9,17 +9,12 @@ cyclic wait (a deadlock) would need a cycle of such precedences, which positive 
 out. The makespan is at least every drone's return and, a cut that tightens the bound a lot, at
 least every drone's own flying and service time.
 
-Integers. CP-SAT works in 64-bit integers. Times are counted in units of `1 / time_unit` s and
-distances in units of `1 / distance_unit` m, both powers of two chosen so that the longest
-possible makespan and total distance are about 2**30 units; every leg and duration is floored
-to its unit. The objective is `w_dist * distance + w_time * makespan` with the integer weights
-`w_dist = floor(mu * K / distance_unit)`, `w_time = floor((1 - mu) * K / time_unit)`, where the
-power of two `K` makes the largest objective about 2**60 (below CP-SAT's int64 limit of 2**63).
-Flooring only takes off, so the model never overestimates a plan: CP-SAT's bound divided by
-`K` is a lower bound on `J` for the problem as given (less 1e-12 of it for float rounding).
+Integers: as in `cpsat` (floored legs and durations, power-of-two units), so CP-SAT's bound
+is a lower bound on `J` for the problem as given. The bound on `J` that `lower_bound` proves
+beforehand (the routes relaxation, on small instances) is a cut on the objective.
 
 Optimal means: the plan's exact `J` (evaluated by the engine) and the best lower bound
-(CP-SAT's, or the engine's if higher) satisfy `J - bound <= 1e-6 * J`
+(CP-SAT's, or `lower_bound`'s if higher) satisfy `J - bound <= 1e-6 * J`
 (`result.OPTIMALITY_TOLERANCE`), so the plan costs at most 1e-6 of `J` more than the true
 optimum. CP-SAT's status is not trusted for this. The integer rounding can take off at most
 one unit per floored leg or duration and one `K`-th of the largest `J` through the weights,
@@ -46,6 +41,7 @@ from types import MappingProxyType
 from typing import Any
 
 from .bounds import LowerBound, lower_bound
+from .cpsat import FLOAT_SLACK, POLL_S, Geometry, Scales, add_route, new_listener, solve_in_thread
 from .engine_solvers import Clock, EngineRun, check_count, check_seconds, finishing_time, run_engine
 from .errors import UvrpError
 from .evaluation import evaluate
@@ -59,13 +55,8 @@ MAX_LITERALS = 100_000
 worker holds its own copy of the model). Measured at the default 2 workers (50,000 literals:
 20 drones x 48 missions, 100 x 21): the model builds in 0.28 GB and the process peaks at
 0.75 GB after a 60 s search; at 100,000 literals it reached 1.25 GB."""
-UNIT_BITS = 30
-OBJECTIVE_BITS = 60
-FLOAT_SLACK = 1e-12
-"""Relative allowance for float rounding in the scaled-back bound."""
 BOUND_SHARE = 0.1
 """The engine bound's share of the time limit."""
-POLL_S = 0.1
 BUILD_S_PER_LITERAL = 70e-6
 """Building the model in Python (measured 32-67 us per literal on a busy 2-core machine)."""
 LOAD_S_PER_LITERAL = 5e-6
@@ -177,48 +168,6 @@ def _result(problem, mu, seed, params, plans, bound: LowerBound, search: _Search
 
 
 @dataclass(frozen=True)
-class Scales:
-    """Units of the integer model (see the module docstring)."""
-
-    time_unit: float
-    """Model time units per second (a power of two)."""
-    distance_unit: float
-    """Model distance units per metre (a power of two)."""
-    objective_unit: float
-    """Model objective units per unit of J, `K` (a power of two)."""
-    w_dist: int
-    w_time: int
-
-    @staticmethod
-    def choose(mu: float, horizon_s: float, max_distance_m: float) -> Scales:
-        time_unit = _power_of_two_below(2.0**UNIT_BITS, horizon_s)
-        distance_unit = _power_of_two_below(2.0**UNIT_BITS, max_distance_m)
-        largest_cost = mu * max_distance_m + (1.0 - mu) * horizon_s
-        k = _power_of_two_below(2.0**OBJECTIVE_BITS, largest_cost)
-        # Exact: products and quotients of powers of two and one float; floored, so never above.
-        return Scales(time_unit, distance_unit, k, math.floor(mu * k / distance_unit),
-                      math.floor((1.0 - mu) * k / time_unit))
-
-    def seconds(self, s: float) -> int:
-        return math.floor(s * self.time_unit)
-
-    def metres(self, d: float) -> int:
-        return math.floor(d * self.distance_unit)
-
-    def cost(self, objective: float) -> float:
-        """A model objective value (or bound) in units of J."""
-        return objective / self.objective_unit
-
-
-def _power_of_two_below(limit: float, value: float) -> float:
-    """The largest power of two `u` with `u * value <= limit` (1 for a zero value), within the
-    range of floats."""
-    if value <= 0.0:
-        return 1.0
-    return math.ldexp(1.0, max(-1000, min(1000, math.floor(math.log2(limit / value)))))
-
-
-@dataclass(frozen=True)
 class _Search:
     solution: Solution | None
     bound: float | None
@@ -271,58 +220,11 @@ def _run_cp_sat(problem, mu, seed, params, bound: LowerBound, warm: EngineRun | 
     solver.parameters.catch_sigint_signal = False  # Ctrl-C is the calling thread's to handle
     loading = LOAD_S_PER_LITERAL * model_literals(problem.num_drones, problem.num_missions)
     solver.parameters.max_time_in_seconds = clock.remaining(keep=finishing_time(problem) + loading)
-    listener = _new_listener()
-    status = _solve_in_thread(solver, built.model, listener,
-                              lambda: ticker.go_on(listener.count, min(best, built.scales.cost(listener.best))))
+    listener = new_listener()
+    status = solve_in_thread(solver, built.model, listener,
+                             lambda: ticker.go_on(listener.count, min(best, built.scales.cost(listener.best))),
+                             "uvrp-exact-cpsat")
     return built.read(solver, status, listener.count)
-
-
-def _new_listener():
-    from ortools.sat.python import cp_model  # imported when needed: it takes a while
-
-    class Listener(cp_model.CpSolverSolutionCallback):
-        """Counts CP-SAT's improving solutions (in CP-SAT's threads: keep it short)."""
-
-        def __init__(self) -> None:
-            super().__init__()
-            self.count = 0
-            self.best = math.inf
-
-        def on_solution_callback(self) -> None:
-            self.count += 1
-            self.best = self.ObjectiveValue()
-
-    return Listener()
-
-
-def _solve_in_thread(solver, model, listener, go_on) -> int:
-    """`solver.Solve` in a worker thread; the calling thread polls `go_on()` every `POLL_S`
-    and stops the search when it says so. Whatever the calling thread raises meanwhile (a
-    KeyboardInterrupt, an error in the callback) stops CP-SAT and its thread before going on."""
-    outcome: dict[str, Any] = {}
-
-    def work() -> None:
-        try:
-            outcome["status"] = solver.Solve(model, listener)
-        except BaseException as e:  # handed to the calling thread
-            outcome["error"] = e
-
-    thread = threading.Thread(target=work, name="uvrp-exact-cpsat", daemon=True)
-    thread.start()
-    try:
-        stopped = False
-        while thread.is_alive():
-            thread.join(POLL_S)
-            if not stopped and thread.is_alive() and not go_on():
-                solver.StopSearch()
-                stopped = True
-    except BaseException:
-        solver.StopSearch()
-        thread.join()
-        raise
-    if "error" in outcome:
-        raise outcome["error"]
-    return outcome["status"]
 
 
 class _Model:
@@ -343,7 +245,7 @@ class _Model:
     @staticmethod
     def build(problem: Problem, mu: float, bound: LowerBound, hint: Solution | None, go_on) -> _Model | None:
         """The model, or None if `go_on()` said stop while it was being built."""
-        geometry = _Geometry(problem)
+        geometry = Geometry(problem)
         built = _Model(problem, Scales.choose(mu, geometry.horizon_s, geometry.max_distance_m))
         built._add_missions(geometry)
         distance_terms = []
@@ -358,7 +260,7 @@ class _Model:
             built._add_hint(hint)
         return built
 
-    def _add_missions(self, g: _Geometry) -> None:
+    def _add_missions(self, g: Geometry) -> None:
         p, s, m = self.problem, self.scales, self.problem.num_missions
         horizon = s.seconds(g.horizon_s) + 1
         self.start = [self.model.NewIntVar(0, horizon, f"start{i}") for i in range(m)]
@@ -374,35 +276,20 @@ class _Model:
             list(p.required), p.num_drones,
         )
 
-    def _add_drone(self, k: int, g: _Geometry) -> list:
+    def _add_drone(self, k: int, g: Geometry) -> list:
         """Drone `k`'s circuit and timing; returns its (literal, floored metres) terms."""
-        model, s, m = self.model, self.scales, self.problem.num_missions
+        model, m = self.model, self.problem.num_missions
         x = self.x
-        lits: dict[tuple[int, int], Any] = {}
-        idle = model.NewBoolVar(f"idle{k}")
-        model.AddBoolOr([x[k, i] for i in range(m)] + [idle])
-        circuit = [(0, 0, idle)]
-        busy = []  # (literal, units) whose sum is the drone's own flying and service time
-        terms = []
-        for i in range(m):
-            model.AddImplication(x[k, i], idle.Not())
-            circuit.append((i + 1, i + 1, x[k, i].Not()))
-            busy.append((x[k, i], self.dur[i]))
-            for a, b in [(0, i + 1), (i + 1, 0)] + [(i + 1, j + 1) for j in range(m) if j != i]:
-                lit = model.NewBoolVar(f"arc{k}_{a}_{b}")
-                lits[a, b] = lit
-                circuit.append((a, b, lit))
-                metres = g.leg_m(k, a, b)
-                terms.append((lit, s.metres(metres)))
-                leg = s.seconds(metres / self.problem.speed)
-                busy.append((lit, leg))
-                if a == 0:
-                    model.Add(self.start[b - 1] >= leg).OnlyEnforceIf(lit)
-                elif b == 0:
-                    model.Add(self.makespan >= self.start[a - 1] + self.dur[a - 1] + leg).OnlyEnforceIf(lit)
-                else:
-                    model.Add(self.start[b - 1] >= self.start[a - 1] + self.dur[a - 1] + leg).OnlyEnforceIf(lit)
-        model.AddCircuit(circuit)
+
+        def timing(a: int, b: int, lit, leg: int) -> None:
+            if a == 0:
+                model.Add(self.start[b - 1] >= leg).OnlyEnforceIf(lit)
+            elif b == 0:
+                model.Add(self.makespan >= self.start[a - 1] + self.dur[a - 1] + leg).OnlyEnforceIf(lit)
+            else:
+                model.Add(self.start[b - 1] >= self.start[a - 1] + self.dur[a - 1] + leg).OnlyEnforceIf(lit)
+
+        lits, busy, terms = add_route(model, k, [x[k, i] for i in range(m)], g, self.scales, timing)
         # Redundant but strong: a drone flies one mission at a time.
         model.AddNoOverlap([
             model.NewOptionalFixedSizeIntervalVar(self.start[i], self.dur[i], x[k, i], f"fly{k}_{i}") for i in range(m)
@@ -411,7 +298,7 @@ class _Model:
         self.arc.append(lits)
         return terms
 
-    def _add_pairs(self, g: _Geometry, go_on) -> bool:
+    def _add_pairs(self, g: Geometry, go_on) -> bool:
         """Two missions that share a drone (surely so if together they need more than n) run
         one after the other, with at least the straight flight between them in between.
         False if `go_on()` said stop."""
@@ -432,7 +319,7 @@ class _Model:
                 return False
         return True
 
-    def _add_objective(self, g: _Geometry, distance_terms: list, bound: LowerBound) -> None:
+    def _add_objective(self, g: Geometry, distance_terms: list, bound: LowerBound) -> None:
         s, p = self.scales, self.problem
         slots = sum(p.required)
         loaded = sum(c * s.metres(d) for c, d in zip(p.required, g.loaded_m))
@@ -445,7 +332,14 @@ class _Model:
         # missions, one leg and one duration each), so the optimum's image still satisfies them.
         self.model.Add(total >= s.metres(bound.distance) - (2 * slots + p.num_drones + 1))
         self.model.Add(self.makespan >= s.seconds(bound.time) - (2 * p.num_missions + 2))
-        self.model.Minimize(s.w_dist * total + s.w_time * self.makespan)
+        objective = s.w_dist * total + s.w_time * self.makespan
+        if bound.proven is not None:
+            # What flooring can take off the optimum's image: the units lost above, at their
+            # weights, and, the weights being floored, at most one per unit of distance and time.
+            lost = (s.w_dist * (2 * slots + p.num_drones + 1) + s.w_time * (2 * p.num_missions + 2)
+                    + math.ceil(g.max_distance_m * s.distance_unit) + math.ceil(g.horizon_s * s.time_unit))
+            self.model.Add(objective >= math.floor(bound.proven * s.objective_unit) - lost)
+        self.model.Minimize(objective)
 
     def _add_hint(self, hint: Solution) -> None:
         """Hints a full plan (groups, each drone's arcs, floored start times), which is feasible
@@ -483,36 +377,6 @@ class _Model:
         except UvrpError:
             return _Search(None, bound, solutions, finished, "CYCLIC")
         return _Search(Solution(order, groups), bound, solutions, finished, name)
-
-
-class _Geometry:
-    """The instance's legs in metres and seconds (floats), and the longest possible makespan
-    and total distance of any plan."""
-
-    def __init__(self, p: Problem) -> None:
-        self.p = p
-        self.depots = [d.depot for d in p.drones]
-        self.pick = [ms.pickup for ms in p.missions]
-        self.drop = [ms.delivery for ms in p.missions]
-        self.loaded_m = [math.dist(a, b) for a, b in zip(self.pick, self.drop)]
-        self.duration_s = [p.pickup_time + p.dropoff_time + d / p.speed for d in self.loaded_m]
-        self.span_m = max([math.dist(a, b) for a in self.depots + self.drop for b in self.pick + self.depots] or [0.0])
-        # Every plan's mission in position j ends by the sum of the first j durations and j
-        # longest empty legs (start times are earliest starts); add the flight home.
-        m = p.num_missions
-        self.horizon_s = sum(self.duration_s) + (m + 1) * self.span_m / p.speed
-        slots = sum(p.required)
-        self.max_distance_m = sum(c * d for c, d in zip(p.required, self.loaded_m)) + (slots + p.num_drones) * self.span_m
-
-    def leg_m(self, k: int, a: int, b: int) -> float:
-        """Drone k's empty leg from node a to node b (0 its depot, i + 1 mission i)."""
-        here = self.depots[k] if a == 0 else self.drop[a - 1]
-        there = self.depots[k] if b == 0 else self.pick[b - 1]
-        return math.dist(here, there)
-
-    def between_s(self, i: int, j: int) -> float:
-        """Seconds from mission i's delivery to mission j's pickup."""
-        return math.dist(self.drop[i], self.pick[j]) / self.p.speed
 
 
 def _follow(solver, lits: dict[tuple[int, int], Any]) -> list[int]:

@@ -1,0 +1,102 @@
+"""The routes relaxation: a lower bound on `J` from every drone's own route, solved by CP-SAT on
+small instances.
+
+Every plan gives each drone `k` a route, depot -> its missions -> depot, and every mission `i` is
+flown by `c_i` distinct drones. `J_dist` is the sum of the routes' lengths, and `J_time` is at
+least every drone's own flying and service time (it also waits). Keeping exactly that and
+dropping when missions fly (so groups need not meet, and cyclic waits are not excluded) leaves
+a problem whose optimum is at most the plan optimum:
+
+    minimise  mu * sum_k length_k + (1 - mu) * T   with   T >= (length_k / v + service_k) for every k
+
+Where the engine's bound is weak it is because it forgets which drone flies what: its `J_dist`
+bound lets a mission's members come from any mission's delivery and end at any depot, and its
+`J_time` bound spreads all the work evenly over all drones. Here each drone flies from and to its
+own depot, and the makespan is at least the busiest drone's own time, so few drones, far depots
+and uneven loads count. On the paper preset with 3-4 drones and 8-10 missions it halves the
+gap below the optimum (see `benchmarks/RESULTS.md`); at hundreds of missions the engine's bound is
+as good and the model too large, so it is only tried below `MAX_LITERALS`.
+
+The model is the exact solver's without the times (see `cpsat`): floored legs and durations, so
+CP-SAT's bound, whenever it stops, is a valid bound on `J`. The engine's bounds are cuts in it.
+Without a time limit CP-SAT runs on one worker for `WORK` deterministic seconds, so the bound is
+the same on every run.
+"""
+
+from __future__ import annotations
+
+import math
+import sys
+import time
+from collections.abc import Callable
+
+from .cpsat import FLOAT_SLACK, Geometry, Scales, add_route, new_listener, solve_in_thread
+from .model import Problem
+
+MAX_LITERALS = 600
+"""Largest model tried, in per-drone arc literals `n (m + 1)^2` (4 drones and 11 missions, 3 and
+13): beyond it CP-SAT's bound within seconds is hardly above the engine's (measured in
+`benchmarks/RESULTS.md`)."""
+WORK = 1.0
+"""CP-SAT's deterministic time without a time limit (its own unit: 1-4 s here at the cap)."""
+IMPORT_S = 1.0
+"""Time to import OR-Tools the first time (0.5 s measured): with less left, it is not tried."""
+
+
+def literals(problem: Problem) -> int:
+    return problem.num_drones * (problem.num_missions + 1) ** 2
+
+
+def routes_bound(problem: Problem, mu: float, distance: float, time_bound: float,
+                 time_limit: float | None = None, proceed: Callable[[], bool] | None = None) -> float | None:
+    """A lower bound on `J` from the routes relaxation, at least `mu * distance + (1 - mu) *
+    time_bound` up to rounding (the engine's bounds are cuts), or None if the instance is empty
+    or too large, or the time or `proceed()` ran out before CP-SAT gave a bound."""
+    n, m = problem.num_drones, problem.num_missions
+    if m == 0 or literals(problem) > MAX_LITERALS or (time_limit is not None and time_limit <= 0.0):
+        return None
+    if time_limit is not None and "ortools.sat.python.cp_model" not in sys.modules and time_limit < IMPORT_S:
+        return None
+    from ortools.sat.python import cp_model
+    deadline = None if time_limit is None else time.monotonic() + time_limit
+    g = Geometry(problem)
+    s = Scales.choose(mu, g.horizon_s, g.max_distance_m)
+    model = cp_model.CpModel()
+    flies = [[model.NewBoolVar(f"x{k}_{i}") for i in range(m)] for k in range(n)]
+    for i in range(m):
+        model.Add(sum(flies[k][i] for k in range(n)) == problem.required[i])
+    slots = sum(problem.required)
+    loaded = sum(c * s.metres(d) for c, d in zip(problem.required, g.loaded_m))
+    makespan = model.NewIntVar(0, s.seconds(g.horizon_s) + 1, "makespan")
+    legs = []
+    for k in range(n):
+        _, busy, terms = add_route(model, k, flies[k], g, s)
+        model.Add(makespan >= sum(t * lit for lit, t in busy))
+        legs += terms
+        if deadline is not None and time.monotonic() >= deadline:
+            return None
+    total = model.NewIntVar(0, loaded + (slots + n) * s.metres(g.span_m), "distance")
+    model.Add(total == loaded + sum(d * lit for lit, d in legs))
+    # The engine's bounds, loosened by what flooring can take off a plan here (one unit per
+    # floored loaded leg, empty leg and return; on a drone, one per leg and duration).
+    model.Add(total >= s.metres(distance) - (2 * slots + n + 1))
+    model.Add(makespan >= s.seconds(time_bound) - (2 * m + 2))
+    model.Minimize(s.w_dist * total + s.w_time * makespan)
+
+    solver = cp_model.CpSolver()
+    solver.parameters.num_workers = 1
+    solver.parameters.random_seed = 0
+    solver.parameters.catch_sigint_signal = False
+    if deadline is None:
+        solver.parameters.max_deterministic_time = WORK
+    else:
+        solver.parameters.max_time_in_seconds = max(0.0, deadline - time.monotonic())
+
+    def go_on() -> bool:
+        return (deadline is None or time.monotonic() < deadline) and (proceed is None or proceed())
+
+    status = solve_in_thread(solver, model, new_listener(), go_on, "uvrp-relaxation-cpsat")
+    if status not in (cp_model.OPTIMAL, cp_model.FEASIBLE):
+        return None
+    bound = s.cost(solver.BestObjectiveBound()) * (1.0 - FLOAT_SLACK)
+    return max(0.0, bound) if math.isfinite(bound) else None

@@ -1,0 +1,102 @@
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+import reference
+from uvrp import Drone, Mission, Problem, generate, solve
+from uvrp.bounds import lower_bound
+from uvrp.relaxation import MAX_LITERALS, literals, routes_bound
+
+coord = st.floats(0.0, 4.0, allow_nan=False, allow_infinity=False)
+point = st.tuples(coord, coord)
+
+
+@st.composite
+def small_problems(draw, max_weight=None):
+    n = draw(st.integers(1, 3))
+    m = draw(st.integers(1, 4))
+    top = n if max_weight is None else max_weight
+    drones = [Drone(draw(point)) for _ in range(n)]
+    missions = [Mission(draw(point), draw(point), float(draw(st.integers(1, top)))) for _ in range(m)]
+    service = draw(st.sampled_from([0.0, 0.5]))
+    return Problem(drones, missions, capacity=1.0, speed=0.5, pickup_time=service, dropoff_time=service / 2)
+
+
+def alone(problem: Problem, mu: float) -> float:
+    """The relaxation on its own: no engine bounds as cuts."""
+    return routes_bound(problem, mu, 0.0, 0.0)
+
+
+@settings(max_examples=30, deadline=None)
+@given(small_problems(), st.floats(0.0, 1.0))
+def test_never_above_the_brute_force_optimum(problem, mu):
+    best = reference.brute_force_optimum(problem, mu)
+    assert alone(problem, mu) <= best + 1e-9 * (1.0 + best)
+
+
+@settings(max_examples=30, deadline=None)
+@given(small_problems(max_weight=1), st.floats(0.0, 1.0))
+def test_exact_when_every_mission_needs_one_drone(problem, mu):
+    # With one drone per mission nobody waits for anybody: a plan is its drones' routes, so the
+    # relaxation drops nothing and its optimum is the plan optimum (less the integer rounding).
+    best = reference.brute_force_optimum(problem, mu)
+    assert abs(alone(problem, mu) - best) <= 1e-6 * (1.0 + best)
+
+
+def test_knows_which_depot_each_drone_flies_home_to():
+    # Depots 10 m apart, one mission out and one back between them. The engine's assignment lets
+    # depot A's drone end at depot B; its time bound spreads the 24 m over both drones. The
+    # optimum flies both with drone A (24 m, 24 s at 1 m/s): J = 24 for mu = 0.5.
+    p = Problem(drones=(Drone((0.0, 0.0)), Drone((10.0, 0.0))),
+                missions=(Mission((0.0, 1.0), (10.0, 1.0), 1.0), Mission((10.0, 2.0), (0.0, 2.0), 1.0)),
+                capacity=1.0, speed=1.0)
+    assert reference.brute_force_optimum(p, 0.5) == 24.0
+    b = lower_bound(p, 0.5)
+    assert 0.5 * b.distance + 0.5 * b.time < 19.0
+    assert abs(b.cost - 24.0) < 1e-6
+
+
+def test_tighter_than_the_engine_on_few_drones_and_never_looser():
+    p = generate("paper", drones=3, missions=8, seed=3000)
+    b = lower_bound(p, 0.2)
+    engine = 0.2 * b.distance + 0.8 * b.time
+    assert b.proven is not None and b.cost == b.proven > 1.03 * engine
+    # The engine's bounds are cuts in the model: it never ends below them (up to rounding).
+    for seed in range(3):
+        q = generate("paper", drones=3, missions=6, seed=seed)
+        c = lower_bound(q, 0.7)
+        assert c.proven is None or c.proven >= (0.7 * c.distance + 0.3 * c.time) * (1 - 1e-6)
+
+
+def test_the_same_bound_on_every_run_without_a_time_limit():
+    p = generate("paper", drones=4, missions=10, seed=5)
+    assert alone(p, 0.2) == alone(p, 0.2)
+
+
+def test_no_time_no_stop_and_too_large_give_none():
+    p = generate("paper", drones=3, missions=8, seed=1)
+    assert routes_bound(p, 0.2, 0.0, 0.0, time_limit=0.0) is None
+    stopped = routes_bound(p, 0.2, 0.0, 0.0, proceed=lambda: False)
+    assert stopped is None or stopped <= solve(p, "lns", seed=0, mu=0.2).cost
+    big = generate("paper", drones=4, missions=20, seed=0)
+    assert literals(big) > MAX_LITERALS and routes_bound(big, 0.2, 0.0, 0.0) is None
+    assert lower_bound(big, 0.2).proven is None
+
+
+def test_a_second_proven_bound_keeps_the_better_one():
+    b = lower_bound(generate("paper", drones=3, missions=8, seed=3000), 0.2)
+    assert b.with_proven(1.0).cost == b.cost
+    assert b.with_proven(2 * b.cost).cost == 2 * b.cost
+
+
+def test_exact_with_the_relaxation_as_a_cut_still_proves_small_optima():
+    # The cut on exact's objective must not cut off the optimum (brute force knows it).
+    p = Problem(drones=(Drone((0.0, 0.0)), Drone((3.0, 1.0)), Drone((1.0, 3.0))),
+                missions=(Mission((1.0, 1.0), (2.0, 2.0), 2.0), Mission((2.0, 0.5), (0.5, 2.0), 1.0),
+                          Mission((3.0, 3.0), (1.0, 0.0), 3.0)),
+                capacity=1.0, speed=0.5)
+    for mu in (0.0, 0.2, 1.0):
+        best = reference.brute_force_optimum(p, mu)
+        b = lower_bound(p, mu)
+        assert b.proven is not None and b.cost <= best + 1e-9
+        r = solve(p, "exact", mu=mu, seed=0, time_limit=20.0)
+        assert r.optimal and abs(r.cost - best) <= 1e-6 * best
