@@ -2,7 +2,9 @@
 its optimum, how far `lns` is above the optimum and how far the lower bound is below it.
 
 A result's gap is `(J - bound) / J`. With the optimum J* known, it splits into the plan's part
-`(J - J*) / J` and the bound's part `(J* - bound) / J`. Paper preset, mu = 0.2 (or `--mu`; with
+`(J - J*) / J` and the bound's part `(J* - bound) / J`; the bound's part is shown for
+`lower_bound` (with the routes relaxation where the instance is small enough) and for the
+engine's bounds alone. Paper preset, mu = 0.2 (or `--mu`; with
 mu = 1 the bound is the assignment bound on `J_dist` alone, which is where its slack lies at
 large sizes), seeds 3000... (never tuned on); `lns` gets `--lns-seconds` on one thread, `exact`
 (CP-SAT) `--exact-seconds`.
@@ -29,8 +31,9 @@ def job(args: tuple[int, int, int, float, float, float]) -> dict:
     p = uvrp.generate("paper", n, m, seed)
     lns = uvrp.solve(p, "lns", mu=mu, seed=seed, time_limit=lns_s, params={"threads": 1})
     exact = uvrp.solve(p, "exact", mu=mu, seed=seed, time_limit=exact_s)
+    bound = lower_bound(p, mu)
     return {"size": f"{n},{m}", "seed": seed, "lns": lns.cost, "exact": exact.cost, "optimal": exact.optimal,
-            "bound": lower_bound(p, mu).cost, "exact_s": exact.runtime_s}
+            "bound": bound.cost, "engine": mu * bound.distance + (1 - mu) * bound.time, "exact_s": exact.runtime_s}
 
 
 def main() -> None:
@@ -50,20 +53,22 @@ def main() -> None:
     print(f"{a.instances} paper-preset instances per size (seeds {FIRST_SEED}...), mu {a.mu:g}; lns {a.lns_seconds:g} s "
           f"one thread, exact {a.exact_seconds:g} s; over the instances proven optimal")
     print("| size | proven | exact time mean / max (s) | lns above optimum mean / max | "
-          "bound below optimum mean / max | share of lns's gap that is the bound's |")
-    print("|---|---|---|---|---|---|")
+          "bound below optimum mean / max | engine's bound alone | share of lns's gap that is the bound's |")
+    print("|---|---|---|---|---|---|---|")
     for n, m in sizes:
         rs = [r for r in rows if r["size"] == f"{n},{m}"]
         ok = [r for r in rs if r["optimal"]]
         if not ok:
-            print(f"| ({n},{m}) | 0/{len(rs)} | - | - | - | - |")
+            print(f"| ({n},{m}) | 0/{len(rs)} | - | - | - | - | - |")
             continue
         plan = [(r["lns"] - r["exact"]) / r["lns"] for r in ok]
         slack = [(r["exact"] - r["bound"]) / r["lns"] for r in ok]
+        engine = [(r["exact"] - r["engine"]) / r["lns"] for r in ok]
         share = sum(slack) / max(sum(slack) + sum(plan), 1e-12)
         print(f"| ({n},{m}) | {len(ok)}/{len(rs)} | {statistics.mean(r['exact_s'] for r in ok):.1f} / "
               f"{max(r['exact_s'] for r in ok):.1f} | {100 * statistics.mean(plan):.2f}% / {100 * max(plan):.2f}% "
-              f"| {100 * statistics.mean(slack):.1f}% / {100 * max(slack):.1f}% | {100 * share:.0f}% |")
+              f"| {100 * statistics.mean(slack):.1f}% / {100 * max(slack):.1f}% "
+              f"| {100 * statistics.mean(engine):.1f}% / {100 * max(engine):.1f}% | {100 * share:.0f}% |")
     print(f"\ncommand: {' '.join([sys.executable, *sys.argv])}")
 
 

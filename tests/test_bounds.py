@@ -65,6 +65,12 @@ def test_a_time_limit_only_weakens_the_bound():
         assert 0.0 <= b.distance <= full.distance and 0.0 <= b.time <= full.time
 
 
+@pytest.mark.parametrize("relax", [1, "yes", None])
+def test_bound_relax_flag_is_checked(relax):
+    with pytest.raises(UvrpError, match="relax"):
+        lower_bound(generate("paper", drones=2, missions=3, seed=0), relax=relax)
+
+
 @pytest.mark.parametrize("limit", [-1.0, float("nan"), float("inf"), True, "1"])
 def test_bound_time_limit_is_checked(limit):
     with pytest.raises(UvrpError, match="time_limit"):

@@ -42,16 +42,16 @@ def test_exact_when_every_mission_needs_one_drone(problem, mu):
     assert abs(alone(problem, mu) - best) <= 1e-6 * (1.0 + best)
 
 
-def test_knows_which_depot_each_drone_flies_home_to():
-    # Depots 10 m apart, one mission out and one back between them. The engine's assignment lets
-    # depot A's drone end at depot B; its time bound spreads the 24 m over both drones. The
-    # optimum flies both with drone A (24 m, 24 s at 1 m/s): J = 24 for mu = 0.5.
+def test_every_drone_flies_from_and_to_its_own_depot():
+    # Depots 10 m apart, one mission out and one back between them. The engine's assignment
+    # closes the two missions into a cycle that no drone flies from a depot (22 m); its time
+    # bound is the longer mission alone (14 s). The optimum flies both with drone A (24 m, 24 s at 1 m/s): J = 24 for mu = 0.5.
     p = Problem(drones=(Drone((0.0, 0.0)), Drone((10.0, 0.0))),
                 missions=(Mission((0.0, 1.0), (10.0, 1.0), 1.0), Mission((10.0, 2.0), (0.0, 2.0), 1.0)),
                 capacity=1.0, speed=1.0)
     assert reference.brute_force_optimum(p, 0.5) == 24.0
     b = lower_bound(p, 0.5)
-    assert 0.5 * b.distance + 0.5 * b.time < 19.0
+    assert abs(b.distance - 22.0) < 1e-9 and abs(b.time - 14.0) < 1e-9
     assert abs(b.cost - 24.0) < 1e-6
 
 
@@ -88,8 +88,8 @@ def test_a_second_proven_bound_keeps_the_better_one():
     assert b.with_proven(2 * b.cost).cost == 2 * b.cost
 
 
-def test_exact_with_the_relaxation_as_a_cut_still_proves_small_optima():
-    # The cut on exact's objective must not cut off the optimum (brute force knows it).
+def test_bounds_and_exact_agree_with_brute_force_on_a_group_instance():
+    # Groups of 2 and 3 out of 3 drones: the relaxation drops waits, so it may be below; never above.
     p = Problem(drones=(Drone((0.0, 0.0)), Drone((3.0, 1.0)), Drone((1.0, 3.0))),
                 missions=(Mission((1.0, 1.0), (2.0, 2.0), 2.0), Mission((2.0, 0.5), (0.5, 2.0), 1.0),
                           Mission((3.0, 3.0), (1.0, 0.0), 3.0)),
@@ -100,3 +100,24 @@ def test_exact_with_the_relaxation_as_a_cut_still_proves_small_optima():
         assert b.proven is not None and b.cost <= best + 1e-9
         r = solve(p, "exact", mu=mu, seed=0, time_limit=20.0)
         assert r.optimal and abs(r.cost - best) <= 1e-6 * best
+
+
+def test_exact_runs_the_relaxation_only_when_its_own_model_ends_unproven(monkeypatch):
+    import uvrp.relaxation
+
+    calls = []
+    original = uvrp.relaxation.routes_bound
+
+    def recorded(*args, **kwargs):
+        calls.append(args[4] if len(args) > 4 else kwargs.get("time_limit"))
+        return original(*args, **kwargs)
+
+    monkeypatch.setattr(uvrp.relaxation, "routes_bound", recorded)
+    easy = Problem(drones=(Drone((0.0, 0.0)), Drone((3.0, 1.0))),
+                   missions=(Mission((1.0, 1.0), (2.0, 2.0), 2.0), Mission((2.0, 0.5), (0.5, 2.0), 1.0)),
+                   capacity=1.0, speed=0.5)
+    assert solve(easy, "exact", seed=0, time_limit=20.0).optimal and calls == []
+    hard = generate("paper", drones=4, missions=10, seed=3001)  # CP-SAT proves nothing in 60 s
+    r = solve(hard, "exact", mu=0.2, seed=0, time_limit=3.0)
+    assert not r.optimal and len(calls) == 1 and calls[0] > 0.0
+    assert 0.2 * r.bound.distance + 0.8 * r.bound.time <= r.bound.cost <= r.cost

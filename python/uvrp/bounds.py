@@ -50,19 +50,21 @@ class LowerBound:
 
 
 def lower_bound(problem: Problem, mu: float = DEFAULT_MU, time_limit: float | None = None,
-                proceed: Callable[[], bool] | None = None) -> LowerBound:
+                proceed: Callable[[], bool] | None = None, relax: bool = True) -> LowerBound:
     """Bounds on `J_dist`, `J_time` and `J`. With `time_limit` (s) the engine, then the routes
     relaxation on small instances, stop their work by then and return the best bound so far;
     without, both cap their own work deterministically. `proceed()` is asked about every 0.1 s;
-    False stops the work early (still a valid bound)."""
+    False stops the work early (still a valid bound). `relax=False`: the engine's bounds only."""
     mu = check_mu(mu)
     if time_limit is not None and (isinstance(time_limit, bool) or not isinstance(time_limit, (int, float))
                                    or not 0.0 <= time_limit <= MAX_TIME_LIMIT_S):
         raise UvrpError(f"time_limit: must be a number of seconds in [0, {MAX_TIME_LIMIT_S:g}], got {time_limit!r}")
+    if not isinstance(relax, bool):
+        raise UvrpError(f"relax: must be True or False, got {relax!r}")
     started = time.monotonic()
     distance, time_bound = _engine_bounds(problem, time_limit, proceed)
     bound = LowerBound(distance, time_bound, mu)
-    if relaxation.literals(problem) <= relaxation.MAX_LITERALS and (proceed is None or proceed()):
+    if relax and relaxation.applies(problem) and (proceed is None or proceed()):
         left = None if time_limit is None else time_limit - (time.monotonic() - started)
         routes = relaxation.routes_bound(problem, mu, distance, time_bound, left, proceed)
         if routes is not None:

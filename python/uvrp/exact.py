@@ -10,8 +10,13 @@ out. The makespan is at least every drone's return and, a cut that tightens the 
 least every drone's own flying and service time.
 
 Integers: as in `cpsat` (floored legs and durations, power-of-two units), so CP-SAT's bound
-is a lower bound on `J` for the problem as given. The bound on `J` that `lower_bound` proves
-beforehand (the routes relaxation, on small instances) is a cut on the objective.
+is a lower bound on `J` for the problem as given.
+
+The routes relaxation (`relaxation`, on small instances) is this model without the times: its
+bound is often better than what CP-SAT proves here in the same time, but it costs seconds an
+easy proof does not need, and as a cut on the objective it slowed proofs (measured in
+`benchmarks/RESULTS.md`). So it runs only if CP-SAT ends without a proof, in the last
+`BOUND_SHARE` of the time, kept for it.
 
 Optimal means: the plan's exact `J` (evaluated by the engine) and the best lower bound
 (CP-SAT's, or `lower_bound`'s if higher) satisfy `J - bound <= 1e-6 * J`
@@ -40,6 +45,7 @@ from dataclasses import dataclass
 from types import MappingProxyType
 from typing import Any
 
+from . import relaxation
 from .bounds import LowerBound, lower_bound
 from .cpsat import FLOAT_SLACK, POLL_S, Geometry, Scales, add_route, new_listener, solve_in_thread
 from .engine_solvers import Clock, EngineRun, check_count, check_seconds, finishing_time, run_engine
@@ -112,14 +118,21 @@ def solve_exact(
     check_size(problem, params["workers"])
     if clock.limit is None:
         clock = clock.with_limit(params["time_limit"])
-    bound = lower_bound(problem, mu, time_limit=clock.share(BOUND_SHARE))
+    bound = lower_bound(problem, mu, time_limit=clock.share(BOUND_SHARE), relax=False)
+    relax = relaxation.applies(problem)
+    reserve = (clock.share(BOUND_SHARE) or 0.0) if relax else 0.0
     # Too little time to build the model and search: the warm start gets all of it.
     cp_sat_fits = clock.remaining(keep=finishing_time(problem) + _model_time(problem)) > 0
     warm = _warm_start(problem, mu, seed, params, progress, clock, cp_sat_fits)
     if warm is not None and (warm.stopped_by_callback or not cp_sat_fits):
         return _result(problem, mu, seed, params, [warm.solution], bound, _NOT_RUN, clock)
     ticker = _Ticker(progress, clock, warm)
-    search = _run_cp_sat(problem, mu, seed, params, bound, warm, ticker, clock)
+    search = _run_cp_sat(problem, mu, seed, params, bound, warm, ticker, clock, reserve)
+    if relax and not search.finished and not ticker.stopped:
+        routes = relaxation.routes_bound(problem, mu, bound.distance, bound.time,
+                                         clock.remaining(keep=finishing_time(problem)), lambda: ticker.go_on(search.solutions, math.inf))
+        if routes is not None:
+            bound = bound.with_proven(routes)
     plans = [s for s in (search.solution, warm.solution if warm else None) if s is not None]
     return _result(problem, mu, seed, params, plans or [_any_plan(problem, mu, seed, clock)], bound, search, clock)
 
@@ -203,9 +216,10 @@ _NOT_RUN = _Search(None, None, 0, False, "NOT_RUN")
 
 
 def _run_cp_sat(problem, mu, seed, params, bound: LowerBound, warm: EngineRun | None, ticker: _Ticker,
-                clock: Clock) -> _Search:
+                clock: Clock, reserve: float) -> _Search:
     """Builds the model, runs CP-SAT in a worker thread until the time left (less what reading
-    and checking its plan take) and reads its plan and bound back."""
+    and checking its plan take, and `reserve` s kept for the relaxation) and reads its plan and
+    bound back."""
     from ortools.sat.python import cp_model
 
     hint = warm.solution if warm is not None else None
@@ -219,7 +233,7 @@ def _run_cp_sat(problem, mu, seed, params, bound: LowerBound, warm: EngineRun | 
     solver.parameters.relative_gap_limit = OPTIMALITY_TOLERANCE / 10  # room for the rounding
     solver.parameters.catch_sigint_signal = False  # Ctrl-C is the calling thread's to handle
     loading = LOAD_S_PER_LITERAL * model_literals(problem.num_drones, problem.num_missions)
-    solver.parameters.max_time_in_seconds = clock.remaining(keep=finishing_time(problem) + loading)
+    solver.parameters.max_time_in_seconds = clock.remaining(keep=finishing_time(problem) + loading + reserve)
     listener = new_listener()
     status = solve_in_thread(solver, built.model, listener,
                              lambda: ticker.go_on(listener.count, min(best, built.scales.cost(listener.best))),
@@ -332,14 +346,7 @@ class _Model:
         # missions, one leg and one duration each), so the optimum's image still satisfies them.
         self.model.Add(total >= s.metres(bound.distance) - (2 * slots + p.num_drones + 1))
         self.model.Add(self.makespan >= s.seconds(bound.time) - (2 * p.num_missions + 2))
-        objective = s.w_dist * total + s.w_time * self.makespan
-        if bound.proven is not None:
-            # What flooring can take off the optimum's image: the units lost above, at their
-            # weights, and, the weights being floored, at most one per unit of distance and time.
-            lost = (s.w_dist * (2 * slots + p.num_drones + 1) + s.w_time * (2 * p.num_missions + 2)
-                    + math.ceil(g.max_distance_m * s.distance_unit) + math.ceil(g.horizon_s * s.time_unit))
-            self.model.Add(objective >= math.floor(bound.proven * s.objective_unit) - lost)
-        self.model.Minimize(objective)
+        self.model.Minimize(s.w_dist * total + s.w_time * self.makespan)
 
     def _add_hint(self, hint: Solution) -> None:
         """Hints a full plan (groups, each drone's arcs, floored start times), which is feasible

@@ -19,6 +19,7 @@ as good and the model too large, so it is only tried below `MAX_LITERALS`.
 
 The model is the exact solver's without the times (see `cpsat`): floored legs and durations, so
 CP-SAT's bound, whenever it stops, is a valid bound on `J`. The engine's bounds are cuts in it.
+`lower_bound` runs it after the engine's bounds; `exact` only when its own model ends unproven.
 Without a time limit CP-SAT runs on one worker for `WORK` deterministic seconds, so the bound is
 the same on every run.
 """
@@ -47,13 +48,18 @@ def literals(problem: Problem) -> int:
     return problem.num_drones * (problem.num_missions + 1) ** 2
 
 
+def applies(problem: Problem) -> bool:
+    """Whether the instance is small enough to try (and has a mission)."""
+    return problem.num_missions > 0 and literals(problem) <= MAX_LITERALS
+
+
 def routes_bound(problem: Problem, mu: float, distance: float, time_bound: float,
                  time_limit: float | None = None, proceed: Callable[[], bool] | None = None) -> float | None:
     """A lower bound on `J` from the routes relaxation, at least `mu * distance + (1 - mu) *
     time_bound` up to rounding (the engine's bounds are cuts), or None if the instance is empty
     or too large, or the time or `proceed()` ran out before CP-SAT gave a bound."""
     n, m = problem.num_drones, problem.num_missions
-    if m == 0 or literals(problem) > MAX_LITERALS or (time_limit is not None and time_limit <= 0.0):
+    if not applies(problem) or (time_limit is not None and time_limit <= 0.0):
         return None
     if time_limit is not None and "ortools.sat.python.cp_model" not in sys.modules and time_limit < IMPORT_S:
         return None
