@@ -264,3 +264,12 @@ def test_exact_bound_holds_when_the_engine_bound_is_tight(n, m, seed):
     r = solve(p, "exact", seed=0, params={"hint_time": 0.0})
     assert_honest(r, p, 0.2)
     assert r.optimal
+
+
+def test_a_subnormal_leg_does_not_overflow_the_integer_units():
+    # 5e-324 m: the power of two that scales it to 2**30 units is beyond floats (it raised
+    # OverflowError); the largest one is used instead, and the plan is proven optimal.
+    p = Problem(drones=(Drone((0.0, 0.0)),), missions=(Mission((0.0, 0.0), (5e-324, 0.0), 1.0),),
+                capacity=1.0, speed=0.5)
+    r = solve(p, "exact", seed=0, time_limit=10.0)
+    assert r.optimal and r.cost < 1e-300
