@@ -67,9 +67,13 @@ def test_tighter_than_the_engine_on_few_drones_and_never_looser():
         assert c.proven is None or c.proven >= (0.7 * c.distance + 0.3 * c.time) * (1 - 1e-6)
 
 
-def test_the_same_bound_on_every_run_without_a_time_limit():
+def test_the_same_bound_on_every_run_without_a_time_limit(monkeypatch):
+    # A deterministic budget too small to close the model: CP-SAT stops on it, the same way.
+    import uvrp.relaxation
+
+    monkeypatch.setattr(uvrp.relaxation, "WORK", 0.05)
     p = generate("paper", drones=4, missions=10, seed=5)
-    assert alone(p, 0.2) == alone(p, 0.2)
+    assert alone(p, 0.2) == alone(p, 0.2) == alone(p, 0.2)
 
 
 def test_no_time_no_stop_and_too_large_give_none():
