@@ -9,13 +9,14 @@ a problem whose optimum is at most the plan optimum:
 
     minimise  mu * sum_k length_k + (1 - mu) * T   with   T >= (length_k / v + service_k) for every k
 
-Where the engine's bound is weak it is because it forgets which drone flies what: its `J_dist`
-bound lets a mission's members come from any mission's delivery and end at any depot, and its
-`J_time` bound spreads all the work evenly over all drones. Here each drone flies from and to its
-own depot, and the makespan is at least the busiest drone's own time, so few drones, far depots
-and uneven loads count. On the paper preset with 3-4 drones and 8-10 missions it halves the
-gap below the optimum (see `benchmarks/RESULTS.md`); at hundreds of missions the engine's bound is
-as good and the model too large, so it is only tried below `MAX_LITERALS`.
+Where the engine's bound is weak on small instances it is because it forgets which drone flies
+what: its `J_dist` bound lets empty legs run in cycles that no drone flies from a depot, or from
+one depot to another, and its `J_time` bound spreads all the work evenly over all drones. Here
+each drone flies from and to its own depot, and the makespan is at least the busiest drone's own
+time, so few drones, far depots and uneven loads count. On the paper preset with 3-4 drones and
+8-10 missions it takes a fifth to a half off the bound's distance below the optimum (17% to 9%
+at 3 drones and 8 missions; see `benchmarks/RESULTS.md`); at hundreds of missions the engine's
+bound is as good and the model too large, so it is only tried below `MAX_LITERALS`.
 
 The model is the exact solver's without the times (see `cpsat`): floored legs and durations, so
 CP-SAT's bound, whenever it stops, is a valid bound on `J`. The engine's bounds are cuts in it.
