@@ -56,7 +56,7 @@ def test_every_drone_flies_from_and_to_its_own_depot():
 
 
 def test_tighter_than_the_engine_on_few_drones_and_never_looser():
-    p = generate("paper", drones=3, missions=8, seed=3000)
+    p = generate("paper", drones=3, missions=8, seed=5)  # seeds 3000... are the benchmarks'
     b = lower_bound(p, 0.2)
     engine = 0.2 * b.distance + 0.8 * b.time
     assert b.proven is not None and b.cost == b.proven > 1.03 * engine
@@ -87,7 +87,7 @@ def test_no_time_no_stop_and_too_large_give_none():
 
 
 def test_a_second_proven_bound_keeps_the_better_one():
-    b = lower_bound(generate("paper", drones=3, missions=8, seed=3000), 0.2)
+    b = lower_bound(generate("paper", drones=3, missions=8, seed=5), 0.2)
     assert b.with_proven(1.0).cost == b.cost
     assert b.with_proven(2 * b.cost).cost == 2 * b.cost
 
@@ -121,7 +121,7 @@ def test_exact_runs_the_relaxation_only_when_its_own_model_ends_unproven(monkeyp
                    missions=(Mission((1.0, 1.0), (2.0, 2.0), 2.0), Mission((2.0, 0.5), (0.5, 2.0), 1.0)),
                    capacity=1.0, speed=0.5)
     assert solve(easy, "exact", seed=0, time_limit=20.0).optimal and calls == []
-    hard = generate("paper", drones=4, missions=10, seed=3001)  # CP-SAT proves nothing in 60 s
+    hard = generate("paper", drones=4, missions=10, seed=6)  # CP-SAT proves nothing in 20 s
     r = solve(hard, "exact", mu=0.2, seed=0, time_limit=3.0)
     assert not r.optimal and len(calls) == 1 and calls[0] > 0.0
     assert 0.2 * r.bound.distance + 0.8 * r.bound.time <= r.bound.cost <= r.cost

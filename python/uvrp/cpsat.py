@@ -132,6 +132,25 @@ def add_route(model, k: int, flies: list, g: Geometry, s: Scales, on_arc=None) -
     return lits, busy, terms
 
 
+def add_objective(model, p: Problem, g: Geometry, s: Scales, terms: list, makespan, distance: float,
+                  time_bound: float) -> None:
+    """The objective `w_dist * distance + w_time * makespan` over the loaded legs and the empty
+    legs' `terms`, with bounds `distance` (m) and `time_bound` (s) on `J_dist` and `J_time` as
+    cuts."""
+    slots = sum(p.required)
+    loaded = sum(c * s.metres(d) for c, d in zip(p.required, g.loaded_m))
+    most = loaded + (slots + p.num_drones) * s.metres(g.span_m)
+    # A variable, not an expression, so that the objective's integers stay within its domain.
+    total = model.NewIntVar(0, most, "distance")
+    model.Add(total == loaded + sum(d * lit for lit, d in terms))
+    # The cuts, loosened by what flooring can take off a plan in the model: under one unit per
+    # floored term (loaded legs, empty legs, returns; on a chain of missions, one leg and one
+    # duration each), so the optimum's image still satisfies them.
+    model.Add(total >= s.metres(distance) - (2 * slots + p.num_drones + 1))
+    model.Add(makespan >= s.seconds(time_bound) - (2 * p.num_missions + 2))
+    model.Minimize(s.w_dist * total + s.w_time * makespan)
+
+
 def new_listener():
     from ortools.sat.python import cp_model  # imported when needed: it takes a while
 

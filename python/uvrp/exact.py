@@ -40,14 +40,13 @@ from __future__ import annotations
 
 import heapq
 import math
-import threading
 from dataclasses import dataclass
 from types import MappingProxyType
 from typing import Any
 
 from . import relaxation
 from .bounds import LowerBound, lower_bound
-from .cpsat import FLOAT_SLACK, POLL_S, Geometry, Scales, add_route, new_listener, solve_in_thread
+from .cpsat import FLOAT_SLACK, POLL_S, Geometry, Scales, add_objective, add_route, new_listener, solve_in_thread
 from .engine_solvers import Clock, EngineRun, check_count, check_seconds, finishing_time, run_engine
 from .errors import UvrpError
 from .evaluation import evaluate
@@ -129,8 +128,9 @@ def solve_exact(
     ticker = _Ticker(progress, clock, warm)
     search = _run_cp_sat(problem, mu, seed, params, bound, warm, ticker, clock, reserve)
     if relax and not search.finished and not ticker.stopped:
-        routes = relaxation.routes_bound(problem, mu, bound.distance, bound.time,
-                                         clock.remaining(keep=finishing_time(problem)), lambda: ticker.go_on(search.solutions, math.inf))
+        left = clock.remaining(keep=finishing_time(problem))
+        routes = relaxation.routes_bound(problem, mu, bound.distance, bound.time, left,
+                                         lambda: ticker.go_on(search.solutions, math.inf))
         if routes is not None:
             bound = bound.with_proven(routes)
     plans = [s for s in (search.solution, warm.solution if warm else None) if s is not None]
@@ -269,7 +269,8 @@ class _Model:
                 return None
         if not built._add_pairs(geometry, go_on):
             return None
-        built._add_objective(geometry, distance_terms, bound)
+        add_objective(built.model, problem, geometry, built.scales, distance_terms, built.makespan,
+                      bound.distance, bound.time)
         if hint is not None:
             built._add_hint(hint)
         return built
@@ -332,21 +333,6 @@ class _Model:
             if not go_on():
                 return False
         return True
-
-    def _add_objective(self, g: Geometry, distance_terms: list, bound: LowerBound) -> None:
-        s, p = self.scales, self.problem
-        slots = sum(p.required)
-        loaded = sum(c * s.metres(d) for c, d in zip(p.required, g.loaded_m))
-        most = loaded + (slots + p.num_drones) * s.metres(g.span_m)
-        # A variable, not an expression, so that the objective's integers stay within its domain.
-        total = self.model.NewIntVar(0, most, "distance")
-        self.model.Add(total == loaded + sum(d * lit for lit, d in distance_terms))
-        # The engine's bounds as cuts, loosened by what flooring can take off a plan in the
-        # model: under one unit per floored term (loaded legs, empty legs, returns; on a chain of
-        # missions, one leg and one duration each), so the optimum's image still satisfies them.
-        self.model.Add(total >= s.metres(bound.distance) - (2 * slots + p.num_drones + 1))
-        self.model.Add(self.makespan >= s.seconds(bound.time) - (2 * p.num_missions + 2))
-        self.model.Minimize(s.w_dist * total + s.w_time * self.makespan)
 
     def _add_hint(self, hint: Solution) -> None:
         """Hints a full plan (groups, each drone's arcs, floored start times), which is feasible

@@ -32,7 +32,7 @@ import sys
 import time
 from collections.abc import Callable
 
-from .cpsat import FLOAT_SLACK, Geometry, Scales, add_route, new_listener, solve_in_thread
+from .cpsat import FLOAT_SLACK, Geometry, Scales, add_objective, add_route, new_listener, solve_in_thread
 from .model import Problem
 
 MAX_LITERALS = 600
@@ -72,8 +72,6 @@ def routes_bound(problem: Problem, mu: float, distance: float, time_bound: float
     flies = [[model.NewBoolVar(f"x{k}_{i}") for i in range(m)] for k in range(n)]
     for i in range(m):
         model.Add(sum(flies[k][i] for k in range(n)) == problem.required[i])
-    slots = sum(problem.required)
-    loaded = sum(c * s.metres(d) for c, d in zip(problem.required, g.loaded_m))
     makespan = model.NewIntVar(0, s.seconds(g.horizon_s) + 1, "makespan")
     legs = []
     for k in range(n):
@@ -82,13 +80,7 @@ def routes_bound(problem: Problem, mu: float, distance: float, time_bound: float
         legs += terms
         if deadline is not None and time.monotonic() >= deadline:
             return None
-    total = model.NewIntVar(0, loaded + (slots + n) * s.metres(g.span_m), "distance")
-    model.Add(total == loaded + sum(d * lit for lit, d in legs))
-    # The engine's bounds, loosened by what flooring can take off a plan here (one unit per
-    # floored loaded leg, empty leg and return; on a drone, one per leg and duration).
-    model.Add(total >= s.metres(distance) - (2 * slots + n + 1))
-    model.Add(makespan >= s.seconds(time_bound) - (2 * m + 2))
-    model.Minimize(s.w_dist * total + s.w_time * makespan)
+    add_objective(model, problem, g, s, legs, makespan, distance, time_bound)
 
     solver = cp_model.CpSolver()
     solver.parameters.num_workers = 1
