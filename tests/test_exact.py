@@ -227,6 +227,8 @@ def test_ctrl_c_without_callback_propagates_and_stops_cp_sat():
 
     out = subprocess.run([sys.executable, "-c", _CTRL_C_SCRIPT], capture_output=True, text=True, timeout=300)
     assert out.stdout.strip().splitlines()[-1] == "interrupted cp-sat stopped", out.stdout + out.stderr
+    # ... and the process ends cleanly (it aborted at exit while CP-SAT's thread still ran).
+    assert out.returncode == 0 and "terminate called" not in out.stderr, out.stderr
 
 
 def test_ctrl_c_handled_by_the_callback_returns_the_best_plan():

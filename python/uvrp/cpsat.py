@@ -174,26 +174,32 @@ def solve_in_thread(solver, model, listener, go_on, name: str) -> int:
     and stops the search when it says so. Whatever the calling thread raises meanwhile (a
     KeyboardInterrupt, an error in the callback) stops CP-SAT and its thread before going on."""
     outcome: dict[str, Any] = {}
+    # Waited on instead of `Thread.join`: a KeyboardInterrupt inside `join` can leave the thread
+    # looking finished while CP-SAT still runs (CPython gh-90882), and the process then aborts
+    # at exit ("terminate called without an active exception").
+    done = threading.Event()
 
     def work() -> None:
         try:
             outcome["status"] = solver.Solve(model, listener)
         except BaseException as e:  # handed to the calling thread
             outcome["error"] = e
+        finally:
+            done.set()
 
     thread = threading.Thread(target=work, name=name, daemon=True)
     thread.start()
     try:
         stopped = False
-        while thread.is_alive():
-            thread.join(POLL_S)
-            if not stopped and thread.is_alive() and not go_on():
+        while not done.wait(POLL_S):
+            if not stopped and not go_on():
                 solver.StopSearch()
                 stopped = True
     except BaseException:
         solver.StopSearch()
-        thread.join()
+        done.wait()
         raise
+    thread.join()
     if "error" in outcome:
         raise outcome["error"]
     return outcome["status"]
