@@ -6,7 +6,7 @@ A result's gap is `(J - bound) / J`. With the optimum J* known, it splits into t
 `lower_bound` (with the routes relaxation where the instance is small enough) and for the
 engine's bounds alone. Paper preset, mu = 0.2 (or `--mu`; with
 mu = 1 the bound is the assignment bound on `J_dist` alone, which is where its slack lies at
-large sizes), seeds 3000... (never tuned on); `lns` gets `--lns-seconds` on one thread, `exact`
+large sizes), seeds 3000... (`--first-seed`; 5000... were never looked at); `lns` gets `--lns-seconds` on one thread, `exact`
 (CP-SAT) `--exact-seconds`.
 
     .venv/bin/python benchmarks/bench_gap.py [--instances 6] [--sizes 3,8 4,8 4,10] [--mu 0.2]
@@ -46,11 +46,12 @@ def main() -> None:
     ap.add_argument("--exact-seconds", type=argtypes.seconds, default=60.0)
     ap.add_argument("--workers", type=argtypes.count, default=1)
     ap.add_argument("--mu", type=argtypes.fraction, default=0.2)
+    ap.add_argument("--first-seed", type=argtypes.count, default=FIRST_SEED)
     a = ap.parse_args()
     sizes = a.sizes
-    jobs = [(n, m, FIRST_SEED + k, a.lns_seconds, a.exact_seconds, a.mu) for n, m in sizes for k in range(a.instances)]
+    jobs = [(n, m, a.first_seed + k, a.lns_seconds, a.exact_seconds, a.mu) for n, m in sizes for k in range(a.instances)]
     rows = ProcessRunner(a.workers).map(job, jobs)
-    print(f"{a.instances} paper-preset instances per size (seeds {FIRST_SEED}...), mu {a.mu:g}; lns {a.lns_seconds:g} s "
+    print(f"{a.instances} paper-preset instances per size (seeds {a.first_seed}...), mu {a.mu:g}; lns {a.lns_seconds:g} s "
           f"one thread, exact {a.exact_seconds:g} s; over the instances proven optimal")
     print("| size | proven | exact time mean / max (s) | lns above optimum mean / max | "
           "bound below optimum mean / max | engine's bound alone | share of lns's gap that is the bound's |")
