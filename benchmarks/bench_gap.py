@@ -4,10 +4,12 @@ its optimum, how far `lns` is above the optimum and how far the lower bound is b
 A result's gap is `(J - bound) / J`. With the optimum J* known, it splits into the plan's part
 `(J - J*) / J` and the bound's part `(J* - bound) / J`; the bound's part is shown for
 `lower_bound` (with the routes relaxation where the instance is small enough) and for the
-engine's bounds alone. Paper preset, mu = 0.2 (or `--mu`; with
-mu = 1 the bound is the assignment bound on `J_dist` alone, which is where its slack lies at
-large sizes), seeds 3000... (`--first-seed`; 5000... were never looked at); `lns` gets `--lns-seconds` on one thread, `exact`
-(CP-SAT) `--exact-seconds`.
+engine's bounds alone (with mu = 1: the assignment bound on `J_dist`, which is where the slack
+lies at large sizes). Both parts are shares of lns's `J`, so they add up to its gap; where lns
+finds the optimum, the bound's part is also its distance below the optimum. Paper preset,
+mu = 0.2 (or `--mu`), seeds 3000... (`--first-seed`; the tuning of the routes relaxation looked
+at 3000-3005, not at 5000...); `lns` gets `--lns-seconds` on one thread, `exact` (CP-SAT)
+`--exact-seconds`.
 
     .venv/bin/python benchmarks/bench_gap.py [--instances 6] [--sizes 3,8 4,8 4,10] [--mu 0.2]
 """
@@ -54,7 +56,7 @@ def main() -> None:
     print(f"{a.instances} paper-preset instances per size (seeds {a.first_seed}...), mu {a.mu:g}; lns {a.lns_seconds:g} s "
           f"one thread, exact {a.exact_seconds:g} s; over the instances proven optimal")
     print("| size | proven | exact time mean / max (s) | lns above optimum mean / max | "
-          "bound below optimum mean / max | engine's bound alone | share of lns's gap that is the bound's |")
+          "bound's part (J* - bound) / J mean / max | the same, engine's bound alone | share of lns's gap that is the bound's |")
     print("|---|---|---|---|---|---|---|")
     for n, m in sizes:
         rs = [r for r in rows if r["size"] == f"{n},{m}"]

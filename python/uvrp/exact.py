@@ -22,8 +22,11 @@ Optimal means: the plan's exact `J` (evaluated by the engine) and the best lower
 (CP-SAT's, or `lower_bound`'s if higher) satisfy `J - bound <= 1e-6 * J`
 (`result.OPTIMALITY_TOLERANCE`), so the plan costs at most 1e-6 of `J` more than the true
 optimum. CP-SAT's status is not trusted for this. The integer rounding can take off at most
-one unit per floored leg or duration and one `K`-th of the largest `J` through the weights,
-about 1e-9 of the largest `J` each, so on small instances the claim can be met for any mu.
+one unit per floored leg or duration (units of about 2^-30 of the longest possible leg and
+horizon) and about 2^-30 of the largest `J` through the weights, so on small instances of
+comparable distances the claim can be met for any mu. The units follow the longest leg any
+plan could fly, not the plan's: with one depot 1e6 m from missions 4 m apart, CP-SAT finishes
+but its bound stays about 5e-4 below `J`, and the plan is not reported optimal.
 
 Size. The model has `n (m + 1)^2` per-drone literals and `m (m - 1)` pair literals, and every
 CP-SAT worker holds a copy: instances whose literals times workers exceed `MAX_LITERALS` are
@@ -58,7 +61,7 @@ DEFAULT_PARAMS = {"workers": 2, "hint_time": 0.2, "time_limit": 60.0}
 MAX_LITERALS = 100_000
 """Largest model accepted, in Boolean literals (`model_literals`) times CP-SAT workers (each
 worker holds its own copy of the model). Measured at the default 2 workers (50,000 literals:
-20 drones x 48 missions, 100 x 21): the model builds in 0.28 GB and the process peaks at
+about 20 drones x 47 missions, 100 x 21): the model builds in 0.28 GB and the process peaks at
 0.75 GB after a 60 s search; at 100,000 literals it reached 1.25 GB."""
 BOUND_SHARE = 0.1
 """The engine bound's share of the time limit."""

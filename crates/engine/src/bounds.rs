@@ -72,18 +72,21 @@ pub fn lower_bounds_with(p: &Problem, budget: &mut Budget) -> Bounds {
     let work = (distance_lb / v + service * p.group_slots() as f64) / n as f64;
 
     let heavy: Vec<usize> = (0..m).filter(|&i| 2 * p.required(i) > n).collect();
+    let halves: Vec<usize> = (0..m).filter(|&i| 2 * p.required(i) == n).collect();
     let mut chain = 0.0;
-    let mut packing = 0.0;
     if !heavy.is_empty() {
         for &i in &heavy {
             let from_heavy = heavy.iter().filter(|&&j| j != i).map(|&j| distance(y[j], x[i]) / v).fold(f64::INFINITY, f64::min);
             chain += busy(i) + earliest[i].min(from_heavy);
         }
         chain += heavy.iter().map(|&i| home[i]).fold(f64::INFINITY, f64::min);
+    }
+    let mut packing = 0.0;
+    if !heavy.is_empty() || !halves.is_empty() {
         let first = (0..m).map(|i| earliest[i]).fold(f64::INFINITY, f64::min);
         let last = home.iter().copied().fold(f64::INFINITY, f64::min);
-        let halves: f64 = (0..m).filter(|&i| 2 * p.required(i) == n).map(|i| busy(i) / 2.0).sum();
-        packing = first + heavy.iter().map(|&i| busy(i)).sum::<f64>() + halves + last;
+        let half: f64 = halves.iter().map(|&i| busy(i) / 2.0).sum();
+        packing = first + heavy.iter().map(|&i| busy(i)).sum::<f64>() + half + last;
     }
     Bounds { distance: distance_lb, time: single.max(work).max(chain).max(packing) }
 }
@@ -99,5 +102,17 @@ mod tests {
         let b = lower_bounds(&p);
         assert_eq!(b.distance, 1.0 + 2.0 + 3.0);
         assert_eq!(b.time, 6.0 / 0.5 + 1.0);
+    }
+
+    /// Two drones at the origin, four one-drone missions 100 m away, 1 m long, at 1 m/s: at
+    /// most two fly at once, so two seconds of carrying lie between the first arrival (100 s)
+    /// and the earliest flight home (sqrt(100^2 + 1) s), with no mission needing more than
+    /// half the fleet. (The optimum, each drone flying two, is 1 s more: its empty 1 m leg.)
+    #[test]
+    fn packing_counts_missions_of_half_the_fleet_without_heavier_ones() {
+        let p = Problem::new(vec![[0.0, 0.0]; 2], vec![[100.0, 0.0]; 4], vec![[100.0, 1.0]; 4], vec![1.0; 4], 1.0, 1.0, 0.0, 0.0).unwrap();
+        let b = lower_bounds(&p);
+        let home = (100.0f64 * 100.0 + 1.0).sqrt();
+        assert!((b.time - (100.0 + 2.0 + home)).abs() < 1e-9, "{}", b.time);
     }
 }

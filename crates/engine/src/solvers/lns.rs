@@ -26,7 +26,8 @@
 //!
 //! Every move is judged against the Metropolis threshold, drawn before the move, in up to three
 //! steps (see [`super::plan`]), each exact up to rounding and each cheaper than the next:
-//! 1. relocations, swaps of missions that share no drone, drone changes, or-opt strings, and
+//! 1. relocations (not those that also regroup), swaps of missions that share no drone, drone
+//!    changes, or-opt strings, and
 //!    (with mu = 1) 2-opt* that moves no group mission in the order are first screened
 //!    from the committed routes in O(group size): the change in `J_dist` is a sum of a few legs,
 //!    and a move that leaves one longest chain of the plan whole cannot lower `J_time`, so when
@@ -42,8 +43,9 @@
 //! Every 256 iterations the order is sorted by start time, which leaves the schedule as it is
 //! but keeps missions near in time near in the order, so most moves span few positions.
 //! The temperature falls geometrically from `start_temperature` to `end_temperature` (both in
-//! units of `J / m` of the construction times `sqrt(100 / m)`) over the run's iteration budget,
-//! or its time limit when only that is given.
+//! units of `J / m` of the construction times `sqrt(100 / m)`) over the run: at each point the
+//! larger of the share of the iteration budget and the share of the time limit that is spent
+//! (with only one of them, that one).
 //!
 //! `chains` independent chains run side by side on up to `threads` threads. Every
 //! `sync_every` iterations per chain they meet: the chain whose current plan is worst restarts
