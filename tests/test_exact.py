@@ -275,3 +275,14 @@ def test_a_subnormal_leg_does_not_overflow_the_integer_units():
                 capacity=1.0, speed=0.5)
     r = solve(p, "exact", seed=0, time_limit=10.0)
     assert r.optimal and r.cost < 1e-300
+
+
+def test_cp_sat_runs_without_the_subsolvers_that_ignore_stop_requests():
+    # One call of `routing_random_lns` once ran 16 s past a 2 s limit (see cpsat.py).
+    from uvrp.cpsat import UNSTOPPABLE_SUBSOLVERS, new_solver
+
+    solver = new_solver(7, 2)
+    assert set(UNSTOPPABLE_SUBSOLVERS) <= set(solver.parameters.ignore_subsolvers)
+    assert "routing_random_lns" in UNSTOPPABLE_SUBSOLVERS
+    assert (solver.parameters.num_workers, solver.parameters.random_seed) == (2, 7)
+    assert not solver.parameters.catch_sigint_signal

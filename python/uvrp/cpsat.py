@@ -169,6 +169,27 @@ def new_listener():
     return Listener()
 
 
+UNSTOPPABLE_SUBSOLVERS = ("routing_random_lns", "routing_path_lns", "routing_full_path_lns")
+"""CP-SAT's routing neighbourhoods, left out: on a loaded machine one call of
+`routing_random_lns` ran for 16 s of wall time (1.7 s of its deterministic time) and answered
+neither the time limit nor `StopSearch` until it returned, so `exact --time-limit 2` took 17 s
+and Ctrl-C waited for it. Without them, 12 proofs at (3, 8) and (4, 8) took 70 s against 63 s
+(within CP-SAT's run-to-run spread there)."""
+
+
+def new_solver(seed: int, workers: int):
+    """A CP-SAT solver as both models use it: seeded, `workers` workers, Ctrl-C left to the
+    calling thread, and only subsolvers that stop when asked."""
+    from ortools.sat.python import cp_model
+
+    solver = cp_model.CpSolver()
+    solver.parameters.random_seed = seed % 2**31
+    solver.parameters.num_workers = workers
+    solver.parameters.catch_sigint_signal = False
+    solver.parameters.ignore_subsolvers.extend(UNSTOPPABLE_SUBSOLVERS)
+    return solver
+
+
 def solve_in_thread(solver, model, listener, go_on, name: str) -> int:
     """`solver.Solve` in a worker thread named `name`; the calling thread polls `go_on()` every `POLL_S`
     and stops the search when it says so. Whatever the calling thread raises meanwhile (a

@@ -49,7 +49,7 @@ from typing import Any
 
 from . import relaxation
 from .bounds import LowerBound, lower_bound
-from .cpsat import FLOAT_SLACK, POLL_S, Geometry, Scales, add_objective, add_route, new_listener, solve_in_thread
+from .cpsat import FLOAT_SLACK, POLL_S, Geometry, Scales, add_objective, add_route, new_listener, new_solver, solve_in_thread
 from .engine_solvers import Clock, EngineRun, check_count, check_seconds, finishing_time, run_engine
 from .errors import UvrpError
 from .evaluation import evaluate
@@ -223,18 +223,13 @@ def _run_cp_sat(problem, mu, seed, params, bound: LowerBound, warm: EngineRun | 
     """Builds the model, runs CP-SAT in a worker thread until the time left (less what reading
     and checking its plan take, and `reserve` s kept for the relaxation) and reads its plan and
     bound back."""
-    from ortools.sat.python import cp_model
-
     hint = warm.solution if warm is not None else None
     best = evaluate(problem, hint, mu).objective.cost if hint is not None else math.inf
     built = _Model.build(problem, mu, bound, hint, lambda: ticker.go_on(0, best))
     if built is None:
         return _NOT_RUN
-    solver = cp_model.CpSolver()
-    solver.parameters.random_seed = seed % 2**31
-    solver.parameters.num_workers = params["workers"]
+    solver = new_solver(seed, params["workers"])
     solver.parameters.relative_gap_limit = OPTIMALITY_TOLERANCE / 10  # room for the rounding
-    solver.parameters.catch_sigint_signal = False  # Ctrl-C is the calling thread's to handle
     loading = LOAD_S_PER_LITERAL * model_literals(problem.num_drones, problem.num_missions)
     solver.parameters.max_time_in_seconds = clock.remaining(keep=finishing_time(problem) + loading + reserve)
     listener = new_listener()

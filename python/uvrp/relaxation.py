@@ -32,7 +32,7 @@ import sys
 import time
 from collections.abc import Callable
 
-from .cpsat import FLOAT_SLACK, Geometry, Scales, add_objective, add_route, new_listener, solve_in_thread
+from .cpsat import FLOAT_SLACK, Geometry, Scales, add_objective, add_route, new_listener, new_solver, solve_in_thread
 from .model import Problem
 
 MAX_LITERALS = 600
@@ -82,10 +82,7 @@ def routes_bound(problem: Problem, mu: float, distance: float, time_bound: float
             return None
     add_objective(model, problem, g, s, legs, makespan, distance, time_bound)
 
-    solver = cp_model.CpSolver()
-    solver.parameters.num_workers = 1
-    solver.parameters.random_seed = 0
-    solver.parameters.catch_sigint_signal = False
+    solver = new_solver(0, 1)
     if deadline is None:
         solver.parameters.max_deterministic_time = WORK
     else:
