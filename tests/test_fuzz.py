@@ -352,7 +352,7 @@ def _interrupt(argv: list[str], tmp_path: Path, signals: int) -> tuple[subproces
     p = tmp_path / "p.json"
     assert run(["generate", "-n", "8", "-m", "400", "--seed", "2", "-q", "-o", str(p)])[0] == 0
     out = tmp_path / "out.json"
-    proc = subprocess.Popen([sys.executable, "-m", "uvrp._entry", "solve", str(p), *argv, "-o", str(out)],
+    proc = subprocess.Popen([sys.executable, "-m", "_uvrp_entry", "solve", str(p), *argv, "-o", str(out)],
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     # Interrupt once the search surely runs: after 1.5 s of the process's own CPU time (its
     # imports take about 0.5 s), however loaded the machine is; the time limit is far away.
@@ -381,12 +381,43 @@ def test_first_ctrl_c_writes_the_best_plan_so_far(tmp_path, solver):
 
 def test_second_ctrl_c_aborts_without_writing(tmp_path):
     done, out = _interrupt(["--time-limit", "60"], tmp_path, signals=2)
-    # 130, or killed by the second SIGINT itself (-2) when it lands as the interpreter shuts
-    # down after the plan was written: a shell reports both as 130.
-    assert done.returncode in (130, 0, -signal.SIGINT) and "Traceback" not in done.stderr
+    # The abort leaves from the signal handler, and a Ctrl-C after the command has returned is
+    # ignored (see uvrp.interrupts): 130 whenever the second signal lands.
+    assert done.returncode == 130 and "Traceback" not in done.stderr
     # Either the second signal came before the plan was written (nothing written) or after.
     if out.exists():
         json.loads(out.read_text())
+    assert not list(tmp_path.glob(".*.tmp"))
+
+
+def test_an_abort_during_a_write_waits_for_the_whole_file(tmp_path):
+    # The interrupt arrives inside the write: the file is completed, no temporary is left,
+    # and nothing after the write runs.
+    out = tmp_path / "out.json"
+    out.write_text("old")
+    code = ("import os, signal, sys\n"
+            "from uvrp import interrupts, io\n"
+            "interrupts.install()\n"
+            "with interrupts.writing():\n"
+            "    os.kill(os.getpid(), signal.SIGINT)\n"
+            "    sum(range(10000))\n"
+            "    io.write_bytes(sys.argv[1], b'whole')\n"
+            "print('went on')\n")
+    done = subprocess.run([sys.executable, "-c", code, str(out)], capture_output=True, text=True, timeout=HANG_S)
+    assert done.returncode == 130 and "went on" not in done.stdout, done.stderr
+    assert done.stderr.strip() == "uvrp: interrupted"
+    assert out.read_text() == "whole" and not list(tmp_path.glob(".*.tmp"))
+
+
+def test_ctrl_c_after_the_command_returned_is_ignored(tmp_path):
+    # The interpreter's shutdown would otherwise meet it with the default handler (exit -2).
+    code = ("import signal, sys\n"
+            "import _uvrp_entry\n"
+            "sys.argv = ['uvrp', 'generate', '-n', '2', '-m', '2', '-q', '-o', sys.argv[1]]\n"
+            "rc = _uvrp_entry.main()\n"
+            "print(rc, signal.getsignal(signal.SIGINT) is signal.SIG_IGN)\n")
+    done = subprocess.run([sys.executable, "-c", code, str(tmp_path / "p.json")], capture_output=True, text=True, timeout=HANG_S)
+    assert done.stdout.split() == ["0", "True"], done.stderr
 
 
 # ---- found by a hostile review (each a class, checked once)
@@ -425,11 +456,32 @@ def test_api_values_a_file_cannot_hold_are_refused():
         uvrp.io.solution_to_dict(s, float("nan"))
 
 
-@pytest.mark.skipif(os.geteuid() == 0, reason="root may write any file")
 def test_a_read_only_output_is_not_replaced(tmp_path):
+    # Also as root, who may write any file: the missing write bits say it is meant to stay.
     (tmp_path / "p.json").write_text(json.dumps(GOOD_PROBLEM))
     out = tmp_path / "ro.json"
     out.write_text("mine")
     os.chmod(out, 0o444)
     code, _, err = run(["solve", str(tmp_path / "p.json"), "-q", "--max-iterations", "5", "-o", str(out)])
     assert code == 2 and "read-only" in err and out.read_text() == "mine"
+
+
+def test_plot_does_not_write_through_a_link_to_its_input(tmp_path):
+    p, sol = tmp_path / "p.json", tmp_path / "s.json"
+    assert run(["generate", "-n", "2", "-m", "3", "--seed", "1", "-q", "-o", str(p)])[0] == 0
+    assert run(["solve", str(p), "-q", "--max-iterations", "5", "-o", str(sol)])[0] == 0
+    trap = tmp_path / "trap"
+    trap.mkdir()
+    (trap / "timeline.png").symlink_to(p)
+    before = p.read_bytes()
+    code, _, err = run(["plot", str(p), str(sol), "-o", str(trap)])
+    assert code == 2 and "refusing to overwrite the input" in err and p.read_bytes() == before
+    assert not (trap / "routes.png").exists()
+
+
+def test_a_link_into_a_missing_folder_is_not_followed_by_making_it(tmp_path):
+    (tmp_path / "p.json").write_text(json.dumps(GOOD_PROBLEM))
+    link = tmp_path / "out.json"
+    link.symlink_to(tmp_path / "nowhere" / "x.json")
+    code, _, err = run(["solve", str(tmp_path / "p.json"), "-q", "--max-iterations", "5", "-o", str(link)])
+    assert code == 2 and "does not exist" in err and not (tmp_path / "nowhere").exists()

@@ -1,22 +1,23 @@
-"""The `uvrp` command's first lines: Ctrl-C is answered cleanly (exit 130, one line) from here
-on, through the command's own imports, then the command runs (`uvrp.cli.main`). Only the
-package's own import (`import uvrp`, about 0.15 s) comes before this."""
+"""The `uvrp` command's first lines: Ctrl-C is answered cleanly (exit 130, one line; see
+`interrupts`) from here on, through the command's own imports, then the command runs
+(`uvrp.cli.main`). The package's own import (`import uvrp`, about 0.15 s) comes before this,
+under the plain handler of `_uvrp_entry`, the command's entry point. Once the command has returned, Ctrl-C is ignored: its output is complete, and the
+interpreter's shutdown, which puts back the default handler of any signal Python handles,
+would otherwise be killed by it without a word (exit -2). An ignored signal stays ignored."""
 
-import os
 import signal
 import sys
 
-
-def _interrupted(signum, frame):  # noqa: ANN001
-    os.write(2, b"\nuvrp: interrupted\n")
-    os._exit(130)  # nothing has been written: output files are written whole or not at all
+from . import interrupts
 
 
 def main() -> int:
-    signal.signal(signal.SIGINT, _interrupted)
+    interrupts.install()
     from .cli import main as run
 
-    return run()
+    code = run()
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    return code
 
 
 if __name__ == "__main__":

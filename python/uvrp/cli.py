@@ -15,7 +15,7 @@ from contextlib import contextmanager
 from pathlib import Path
 from typing import Any, NoReturn
 
-from . import __version__
+from . import __version__, interrupts
 from .errors import UvrpError
 from .evaluation import DEFAULT_MU, evaluate
 from .generate import MAX_DRONES, MAX_MISSIONS, PRESETS, generate
@@ -101,12 +101,13 @@ class _Parser(argparse.ArgumentParser):
 def _first_interrupt_stops() -> Iterator[list[bool]]:
     """While active, the first SIGINT only sets the flag it yields (`flag[0]`); solvers see it
     through their progress callback and stop with the best plan so far. The second SIGINT
-    raises KeyboardInterrupt as usual."""
+    aborts (`interrupts.abort_when_safe`)."""
     flag = [False]
 
     def handler(signum: int, frame: Any) -> None:
         if flag[0]:
-            raise KeyboardInterrupt
+            interrupts.abort_when_safe()
+            return
         flag[0] = True
         # One write: a second Ctrl-C cannot cut it in half.
         os.write(2, b"\nuvrp: interrupted: stopping, keeping the best plan so far (Ctrl-C again to abort)\n")
@@ -305,7 +306,10 @@ def cmd_sim_vs_predicted(a: argparse.Namespace) -> int:
 
 def cmd_plot(a: argparse.Namespace) -> int:
     from .plotting import plot_plan
+    from .plotting.plan import PLAN_FILES
 
+    for name in PLAN_FILES:  # a file there may be a link to an input
+        _not_an_input(a.output / name, a.problem, a.solution)
     problem = read_problem(a.problem)
     solution = read_solution(a.solution, problem)
     for path in plot_plan(problem, solution, a.output):
@@ -507,11 +511,9 @@ def main(argv: list[str] | None = None) -> int:
         print("uvrp: error: out of memory (the instance or an option is too large for this machine)", file=sys.stderr)
         return 2
     except KeyboardInterrupt:
-        # Leave at once: finalising the interpreter while a solver's thread still runs native
-        # code (CP-SAT) would abort; nothing is half-written (files are written whole).
-        sys.stdout.flush()
-        os.write(2, b"\nuvrp: interrupted\n")
-        os._exit(130)
+        # Raised by a library's own handler (or main() called without `_entry`): leave the
+        # same way (finalising the interpreter while CP-SAT's thread runs would abort).
+        interrupts.abort()
 
 
 if __name__ == "__main__":

@@ -13,6 +13,7 @@ from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
 
+from . import interrupts
 from .errors import ProblemError, SolutionError, UvrpError
 from .model import Drone, Mission, Problem, Solution
 
@@ -147,26 +148,30 @@ def write_bytes(path: str | os.PathLike[str], data: bytes) -> Path:
         raise UvrpError(f"{path}: cannot be written ({e.strerror or e})") from None
     if mode is not None and stat.S_ISDIR(mode):
         raise UvrpError(f"{path}: is a directory, not a file")
-    if mode is not None and stat.S_ISREG(mode) and not os.access(target, os.W_OK):
+    # The bits too: root may write anything, but a file without write bits is meant to stay.
+    if mode is not None and stat.S_ISREG(mode) and (not os.access(target, os.W_OK) or not mode & 0o222):
         raise UvrpError(f"{path}: the file is read-only; not replacing it")
-    if mode is not None and not stat.S_ISREG(mode):
-        with open(target, "wb") as f:
-            f.write(data)
-        return path
-    target.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=target.parent, prefix=f".{target.name}.", suffix=".tmp")
-    try:
-        # mkstemp makes the file private (0600): give it the old file's bits, or what a new
-        # file would get under the umask.
-        os.fchmod(fd, stat.S_IMODE(mode) if mode is not None else 0o666 & ~_umask())
-        with os.fdopen(fd, "wb") as f:
-            f.write(data)
-            f.flush()
-            os.fsync(f.fileno())
-        os.replace(tmp, target)
-    except BaseException:
-        os.unlink(tmp)
-        raise
+    if mode is None and target is not path and not target.parent.is_dir():
+        raise UvrpError(f"{path}: a link into a folder that does not exist ({target.parent})")
+    with interrupts.writing():  # the command's Ctrl-C waits for the file to be whole
+        if mode is not None and not stat.S_ISREG(mode):
+            with open(target, "wb") as f:
+                f.write(data)
+            return path
+        target.parent.mkdir(parents=True, exist_ok=True)
+        fd, tmp = tempfile.mkstemp(dir=target.parent, prefix=f".{target.name}.", suffix=".tmp")
+        try:
+            # mkstemp makes the file private (0600): give it the old file's bits, or what a new
+            # file would get under the umask.
+            os.fchmod(fd, stat.S_IMODE(mode) if mode is not None else 0o666 & ~_umask())
+            with os.fdopen(fd, "wb") as f:
+                f.write(data)
+                f.flush()
+                os.fsync(f.fileno())
+            os.replace(tmp, target)
+        except BaseException:
+            os.unlink(tmp)
+            raise
     return path
 
 

@@ -232,10 +232,14 @@ def routes_figure(problem: Problem, solution: Solution, path: str | Path, timeli
 
 # -- both ----------------------------------------------------------------------------------------
 
+PLAN_FILES = ("routes.png", "timeline.png")
+"""What `plot_plan` writes into its folder."""
+
+
 def plan_images(problem: Problem, solution: Solution) -> dict[str, bytes]:
     """routes.png and timeline.png, rendered."""
     tl = predict(problem, solution)
-    return {"routes.png": routes_image(problem, solution, tl), "timeline.png": timeline_image(problem, solution, tl)}
+    return dict(zip(PLAN_FILES, (routes_image(problem, solution, tl), timeline_image(problem, solution, tl))))
 
 
 def plot_plan(problem: Problem, solution: Solution, directory: str | Path) -> list[Path]:
