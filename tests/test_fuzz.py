@@ -485,3 +485,115 @@ def test_a_link_into_a_missing_folder_is_not_followed_by_making_it(tmp_path):
     link.symlink_to(tmp_path / "nowhere" / "x.json")
     code, _, err = run(["solve", str(tmp_path / "p.json"), "-q", "--max-iterations", "5", "-o", str(link)])
     assert code == 2 and "does not exist" in err and not (tmp_path / "nowhere").exists()
+
+
+# ---- the API's edges (a second hostile review): wrong types and values give UvrpError by name
+
+def _tiny():
+    import uvrp
+
+    return uvrp.generate("paper", 3, 4, 1)
+
+
+@pytest.mark.parametrize("make, field", [
+    (lambda u: u.Problem([u.Drone((0, 0))], [u.Mission((0, 0), (1, 0), 1.0)], extra={"capacity": 0.001}), "'capacity'"),
+    (lambda u: u.Drone((0, 0), {"depot": [500, 500]}), "'depot'"),
+    (lambda u: u.Mission((0, 0), (1, 0), 1.0, {"weight": 5}), "'weight'"),
+    (lambda u: u.Problem([u.Drone((0, 0))], [], extra={"format": "garbage"}), "'format'"),
+    (lambda u: u.Problem([u.Drone((0, 0))], [], extra=5), "extra"),
+    (lambda u: u.Drone((0, 0), {1: 2}), "extra"),
+    (lambda u: u.Problem(None, []), "drones"),
+    (lambda u: u.Problem([u.Drone((0, 0))], "ab"), "missions"),
+    (lambda u: _tiny().replace(foo=1), "'foo'"),
+    (lambda u: u.Solution([-1, 0], [[0], [0]]), "order[0]"),
+    (lambda u: u.Solution([2**70, 0], [[0], [0]]), "order[0]"),
+])
+def test_bad_data_is_refused_by_name(make, field):
+    import uvrp
+
+    with pytest.raises(uvrp.UvrpError, match=field.replace("[", r"\[").replace("]", r"\]")):
+        make(uvrp)
+
+
+def test_extra_keys_cannot_replace_a_problems_fields_when_written(tmp_path):
+    import uvrp
+
+    p = uvrp.Problem([uvrp.Drone((0, 0), {"name": "a"})], [uvrp.Mission((0, 0), (1, 0), 1.0, {"tag": 1})], extra={"note": "x"})
+    uvrp.write_problem(tmp_path / "p.json", p)
+    q = uvrp.read_problem(tmp_path / "p.json")
+    assert q == p and dict(q.extra) == {"note": "x"} and dict(q.drones[0].extra) == {"name": "a"}
+
+
+@pytest.mark.parametrize("call, field", [
+    (lambda u, b, r, p, s: u.solve(None), "problem"),
+    (lambda u, b, r, p, s: u.solve({}, "exact"), "problem"),
+    (lambda u, b, r, p, s: u.evaluate(p, None), "solution"),
+    (lambda u, b, r, p, s: u.evaluate(None, s), "problem"),
+    (lambda u, b, r, p, s: b.lower_bound(None), "problem"),
+    (lambda u, b, r, p, s: u.solve(p, progress=5), "progress"),
+    (lambda u, b, r, p, s: b.lower_bound(p, 0.2, 1, 5), "proceed"),
+    (lambda u, b, r, p, s: u.solve(p, mu="0.5"), "mu"),
+    (lambda u, b, r, p, s: u.read_problem(None), "path"),
+    (lambda u, b, r, p, s: u.read_solution(os.devnull, problem=5), "problem"),
+    (lambda u, b, r, p, s: u.write_problem(os.devnull, {}), "problem"),
+    (lambda u, b, r, p, s: r.routes_bound(p, -1.0, 0.0, 0.0), "mu"),
+    (lambda u, b, r, p, s: r.routes_bound(p, 0.2, math.nan, 0.0), "distance"),
+    (lambda u, b, r, p, s: r.routes_bound(p, 0.2, 0.0, "1"), "time_bound"),
+    (lambda u, b, r, p, s: r.routes_bound(p, 0.2, 0.0, 0.0, "2"), "time_limit"),
+    (lambda u, b, r, p, s: r.routes_bound(p, 0.2, 0.0, 0.0, None, 5), "proceed"),
+])
+def test_api_arguments_are_checked_by_name(call, field):
+    import uvrp
+    from uvrp import bounds, relaxation
+
+    p = _tiny()
+    s = uvrp.solve(p, max_iterations=10).solution
+    with pytest.raises(uvrp.UvrpError, match=field):
+        call(uvrp, bounds, relaxation, p, s)
+
+
+def test_numpy_numbers_are_numbers():
+    import numpy as np
+    import uvrp
+    from uvrp import bounds
+
+    p = _tiny()
+    assert uvrp.solve(p, mu=np.float32(0.5), max_iterations=10).objective.mu == 0.5
+    assert bounds.lower_bound(p, 0.2, time_limit=np.int64(1)).cost > 0
+
+
+def test_every_callback_stops_on_false_only():
+    import numpy as np
+    import uvrp
+    from uvrp import bounds
+
+    p = _tiny()
+    # None (a callback that only reports) goes on: the bound is the one without a callback.
+    assert bounds.lower_bound(p, 0.2, proceed=lambda: None) == bounds.lower_bound(p, 0.2)
+    # numpy's False stops like False.
+    r = uvrp.solve(p, "lns", max_iterations=10**9, progress=lambda _: np.False_)
+    assert r.stopped_early
+
+
+def test_a_relaxation_cut_beyond_every_plan_gives_no_bound_not_an_error():
+    from uvrp import relaxation
+
+    assert relaxation.routes_bound(_tiny(), 0.2, 1e30, 0.0) is None
+    assert relaxation.routes_bound(_tiny(), 0.2, 0.0, 1e30) is None
+
+
+def test_a_key_twice_in_one_object_is_refused(tmp_path):
+    f = tmp_path / "p.json"
+    f.write_text(json.dumps(GOOD_PROBLEM).replace('"capacity": 1.0', '"capacity": 1.0, "capacity": 100.0'))
+    code, _, err = run(["evaluate", str(f), str(f)])
+    assert code == 2 and '"capacity" appears twice' in err
+
+
+def test_a_value_json_cannot_hold_writes_nothing(tmp_path):
+    import uvrp
+
+    out = tmp_path / "s.json"
+    s = uvrp.solve(_tiny(), max_iterations=10).solution
+    with pytest.raises(uvrp.UvrpError, match="cannot be written as JSON"):
+        uvrp.write_solution(out, s, note=float("nan"))
+    assert not out.exists() and not list(tmp_path.iterdir())

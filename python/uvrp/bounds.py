@@ -10,15 +10,17 @@ Every bound here is valid whatever time it was given: a time limit only makes it
 
 from __future__ import annotations
 
+import numbers
 import time
 from collections.abc import Callable
 from dataclasses import dataclass
 
 from . import _engine, relaxation
+from .callbacks import check_callback, says_stop
 from .errors import UvrpError
 from .evaluation import DEFAULT_MU, check_mu
 from .limits import MAX_TIME_LIMIT_S
-from .model import Problem
+from .model import Problem, check_problem
 
 
 @dataclass(frozen=True)
@@ -55,8 +57,10 @@ def lower_bound(problem: Problem, mu: float = DEFAULT_MU, time_limit: float | No
     relaxation on small instances, stop their work by then and return the best bound so far;
     without, both cap their own work deterministically. `proceed()` is asked about every 0.1 s;
     False stops the work early (still a valid bound). `relax=False`: the engine's bounds only."""
+    check_problem(problem)
+    check_callback(proceed, "proceed")
     mu = check_mu(mu)
-    if time_limit is not None and (isinstance(time_limit, bool) or not isinstance(time_limit, (int, float))
+    if time_limit is not None and (isinstance(time_limit, bool) or not isinstance(time_limit, numbers.Real)
                                    or not 0.0 <= time_limit <= MAX_TIME_LIMIT_S):
         raise UvrpError(f"time_limit: must be a number of seconds in [0, {MAX_TIME_LIMIT_S:g}], got {time_limit!r}")
     if not isinstance(relax, bool):
@@ -64,8 +68,8 @@ def lower_bound(problem: Problem, mu: float = DEFAULT_MU, time_limit: float | No
     started = time.monotonic()
     distance, time_bound = _engine_bounds(problem, time_limit, proceed)
     bound = LowerBound(distance, time_bound, mu)
-    if relax and relaxation.applies(problem) and (proceed is None or proceed()):
-        left = None if time_limit is None else time_limit - (time.monotonic() - started)
+    if relax and relaxation.applies(problem) and (proceed is None or not says_stop(proceed())):
+        left = None if time_limit is None else max(0.0, time_limit - (time.monotonic() - started))
         routes = relaxation.routes_bound(problem, mu, distance, time_bound, left, proceed)
         if routes is not None:
             bound = bound.with_proven(routes)

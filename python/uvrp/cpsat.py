@@ -146,8 +146,10 @@ def add_objective(model, p: Problem, g: Geometry, s: Scales, terms: list, makesp
     # The cuts, loosened by what flooring can take off a plan in the model: under one unit per
     # floored term (loaded legs, empty legs, returns; on a chain of missions, one leg and one
     # duration each), so the optimum's image still satisfies them.
-    model.Add(total >= s.metres(distance) - (2 * slots + p.num_drones + 1))
-    model.Add(makespan >= s.seconds(time_bound) - (2 * p.num_missions + 2))
+    # (A cut beyond every plan, which no valid bound is, is kept within the integers CP-SAT
+    # takes: the model is then infeasible and gives no bound.)
+    model.Add(total >= min(s.metres(distance), most + 1) - (2 * slots + p.num_drones + 1))
+    model.Add(makespan >= min(s.seconds(time_bound), s.seconds(g.horizon_s) + 2 * p.num_missions + 4) - (2 * p.num_missions + 2))
     model.Minimize(s.w_dist * total + s.w_time * makespan)
 
 

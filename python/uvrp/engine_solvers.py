@@ -14,6 +14,7 @@ from numbers import Integral, Real
 from typing import Any
 
 from . import _engine
+from .callbacks import says_stop
 from .errors import UvrpError
 from .limits import MAX_COUNT, MAX_TIME_LIMIT_S
 from .model import Problem, Solution
@@ -31,7 +32,8 @@ FINISH_S = 0.02
 def check_count(name: str, value: Any, smallest: int = 0) -> int:
     """An integer in [smallest, 2**64): seeds, iteration limits, integer parameters."""
     if isinstance(value, bool) or not isinstance(value, Integral) or not smallest <= value <= MAX_COUNT:
-        raise UvrpError(f"{name}: must be a whole number (at least {smallest}), got {value!r:.40}")
+        at_least = f" (at least {smallest})" if smallest else ""  # the range itself is the solver's to say
+        raise UvrpError(f"{name}: must be a whole number{at_least}, got {value!r:.40}")
     return int(value)
 
 
@@ -139,7 +141,7 @@ class _Forward:
         if self.progress is None:
             return True
         try:
-            go_on = self.progress(Progress(iteration, planned, self.offset + elapsed, best)) is not False
+            go_on = not says_stop(self.progress(Progress(iteration, planned, self.offset + elapsed, best)))
         except BaseException as e:  # re-raised by run_engine once the engine has stopped
             self.raised = e
             return False

@@ -2,18 +2,21 @@
 
 from __future__ import annotations
 
+import numbers
 from dataclasses import dataclass
+
+import numpy as np
 
 from . import _engine
 from .errors import SolutionError, UvrpError
-from .model import Problem, Solution
+from .model import Problem, Solution, check_problem, check_solution
 
 DEFAULT_MU = 0.2
 
 
 def check_mu(mu: float) -> float:
-    if isinstance(mu, bool) or not isinstance(mu, (int, float)) or not 0.0 <= mu <= 1.0:
-        raise UvrpError(f"mu: must be a number in [0, 1], got {mu}")
+    if isinstance(mu, (bool, np.bool_)) or not isinstance(mu, numbers.Real) or not 0.0 <= mu <= 1.0:
+        raise UvrpError(f"mu: must be a number in [0, 1], got {mu!r:.60}")
     return float(mu) + 0.0  # -0.0 becomes 0.0
 
 
@@ -74,6 +77,8 @@ class Evaluation:
 
 def evaluate(problem: Problem, solution: Solution, mu: float = DEFAULT_MU) -> Evaluation:
     """Objective values and per-drone / per-mission detail; raises `SolutionError` if invalid."""
+    check_problem(problem)
+    check_solution(solution)
     mu = check_mu(mu)
     try:
         raw = _engine.evaluate_solution(problem.engine, list(solution.order), [list(g) for g in solution.drones])

@@ -51,6 +51,7 @@ from . import relaxation
 from .bounds import LowerBound, lower_bound
 from .cpsat import FLOAT_SLACK, POLL_S, Geometry, Scales, add_objective, add_route, new_listener, new_solver, solve_in_thread
 from .engine_solvers import Clock, EngineRun, check_count, check_seconds, finishing_time, run_engine
+from .callbacks import says_stop
 from .errors import UvrpError
 from .evaluation import evaluate
 from .model import Problem, Solution
@@ -211,7 +212,7 @@ class _Ticker:
         now = self.clock.elapsed()
         if self.progress is not None and now - self.last >= POLL_S:
             self.last = now
-            self.stopped = self.progress(Progress(self.base + solutions, None, now, best)) is False
+            self.stopped = says_stop(self.progress(Progress(self.base + solutions, None, now, best)))
         return not self.stopped
 
 

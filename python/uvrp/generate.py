@@ -12,7 +12,7 @@ from .model import Drone, Mission, Problem
 PRESETS = ("paper",)
 
 #: What the generator makes at most (memory, not the model, sets these).
-MAX_DRONES = 100_000
+MAX_DRONES = 10_000  # the engine's limit
 MAX_MISSIONS = 200_000  # the engine's limit
 
 #: The paper preset's constants.

@@ -15,12 +15,11 @@ from typing import Any
 
 from . import interrupts
 from .errors import ProblemError, SolutionError, UvrpError
-from .model import Drone, Mission, Problem, Solution
+from .model import DRONE_FIELDS, MISSION_FIELDS, PROBLEM_FIELDS, Drone, Mission, Problem, Solution, check_problem, check_solution
 
 PROBLEM_FORMAT = "uvrp-problem/1"
 SOLUTION_FORMAT = "uvrp-solution/1"
 
-_PROBLEM_KEYS = {"format", "capacity", "speed", "pickup_time", "dropoff_time", "drones", "missions"}
 
 
 #: Deepest nesting of arrays and objects a file may have (uvrp's own files need 4).
@@ -32,7 +31,7 @@ MAX_FILE_BYTES = 64_000_000
 def read_text(path: str | os.PathLike[str]) -> str:
     """A UTF-8 text file's contents, at most `MAX_FILE_BYTES` (so /dev/zero or a huge file cannot
     fill memory); one-line errors for a missing file, a folder, or bytes that are not text."""
-    path = Path(path)
+    path = _path(path)
     try:
         with open(path, "rb") as f:
             raw = f.read(MAX_FILE_BYTES + 1)
@@ -49,64 +48,80 @@ def read_text(path: str | os.PathLike[str]) -> str:
 
 def load_json(path: str | os.PathLike[str], err: type[UvrpError] = UvrpError) -> Any:
     """Reads a JSON file that is strict JSON (no NaN or Infinity, which Python's parser would
-    accept) and sane: nested at most `MAX_DEPTH` deep, every number a finite float."""
-    path = Path(path)
+    accept; no key twice in one object, where it would keep the last silently) and sane: nested
+    at most `MAX_DEPTH` deep, every number a finite float."""
+    path = _path(path)
     text = read_text(path)
-    _check_depth(text, path)
     try:
-        data = json.loads(text)
+        # The C parser guards its own recursion (RecursionError), so depth is checked after it.
+        data = json.loads(text, object_pairs_hook=_without_repeats)
+    except _RepeatedKey as e:
+        raise err(f"{path}: the key {_shown_key(e.args[0])} appears twice in one object") from None
     except json.JSONDecodeError as e:
         raise UvrpError(f"{path}: not valid JSON (line {e.lineno}, column {e.colno}: {e.msg})") from None
     except RecursionError:
-        raise UvrpError(f"{path}: nested too deeply") from None
+        raise UvrpError(f"{path}: nested more than {MAX_DEPTH} levels deep") from None
     except ValueError:  # an integer of thousands of digits
         raise UvrpError(f"{path}: not valid JSON (a number is too long)") from None
-    _check_numbers(data, path, err)
+    if not _sane(data):
+        _check_numbers(data, path, err)
+        raise UvrpError(f"{path}: nested more than {MAX_DEPTH} levels deep")
     return data
 
 
-def _check_depth(text: str, path: Path) -> None:
-    """Refuses deep nesting before parsing it (the parser would recurse into it). Brackets
-    inside strings are counted too, which only ever over-estimates the depth of odd files."""
-    depth = 0
-    for ch in text:
-        if ch in "[{":
-            depth += 1
-            if depth > MAX_DEPTH:
-                break
-        elif ch in "]}":
-            depth -= 1
-    else:
-        return
-    # Strings may hold brackets: measure exactly before refusing.
-    if _exact_depth(text) > MAX_DEPTH:
-        raise UvrpError(f"{path}: nested more than {MAX_DEPTH} levels deep")
+def _path(path: Any) -> Path:
+    if isinstance(path, bool) or not isinstance(path, (str, os.PathLike)):
+        raise UvrpError(f"path: must be a file name, got {type(path).__name__}")
+    return Path(path)
 
 
-def _exact_depth(text: str) -> int:
-    depth = deepest = 0
-    in_string = escaped = False
-    for ch in text:
-        if in_string:
-            if escaped:
-                escaped = False
-            elif ch == "\\":
-                escaped = True
-            elif ch == '"':
-                in_string = False
-        elif ch == '"':
-            in_string = True
-        elif ch in "[{":
-            depth += 1
-            deepest = max(deepest, depth)
-        elif ch in "]}":
-            depth -= 1
-    return deepest
+class _RepeatedKey(Exception):
+    pass
+
+
+def _without_repeats(pairs: list[tuple[str, Any]]) -> dict[str, Any]:
+    out = dict(pairs)
+    if len(out) < len(pairs):
+        seen: set[str] = set()
+        for key, _ in pairs:
+            if key in seen:
+                raise _RepeatedKey(key)
+            seen.add(key)
+    return out
+
+
+def _shown_key(key: str) -> str:
+    shown = json.dumps(key)
+    return shown if len(shown) <= 60 else shown[:57] + '..."'
+
+
+def _sane(data: Any) -> bool:
+    """One quick pass, level by level: nested at most `MAX_DEPTH` deep, every number finite and
+    within a float. (Where it is not, `_check_numbers` says where.)"""
+    largest = _LARGEST_FLOAT
+    level, depth = [data], 0
+    while level:
+        depth += 1
+        below = []
+        for value in level:
+            kind = type(value)
+            if kind is dict or kind is list:
+                if depth > MAX_DEPTH:
+                    return False
+                below.extend(value.values() if kind is dict else value)
+            elif kind is float:
+                if value - value != 0.0:  # NaN or an infinity
+                    return False
+            elif kind is int and (value > largest or value < -largest):
+                return False
+        level = below
+    return True
 
 
 def _check_numbers(data: Any, path: Path, err: type[UvrpError]) -> None:
     """Every number in the document is finite (Python's parser accepts NaN and Infinity, which
-    are not JSON) and fits a float (an integer of 400 digits does not)."""
+    are not JSON) and fits a float (an integer of 400 digits does not); raises naming the first
+    one that is not. Slower than `_sane`: only run once that found something."""
     stack = [(data, "")]
     while stack:
         value, where = stack.pop()
@@ -138,7 +153,7 @@ def write_bytes(path: str | os.PathLike[str], data: bytes) -> Path:
     stays and its target is replaced that way. Anything else that exists (a device such as
     /dev/null or /dev/stdout, a FIFO) is written into directly, since it cannot be replaced.
     """
-    path = Path(path)
+    path = _path(path)
     target = Path(os.path.realpath(path)) if path.is_symlink() else path
     try:
         mode = target.stat().st_mode
@@ -153,26 +168,34 @@ def write_bytes(path: str | os.PathLike[str], data: bytes) -> Path:
         raise UvrpError(f"{path}: the file is read-only; not replacing it")
     if mode is None and target is not path and not target.parent.is_dir():
         raise UvrpError(f"{path}: a link into a folder that does not exist ({target.parent})")
-    with interrupts.writing():  # the command's Ctrl-C waits for the file to be whole
-        if mode is not None and not stat.S_ISREG(mode):
-            with open(target, "wb") as f:
-                f.write(data)
-            return path
-        target.parent.mkdir(parents=True, exist_ok=True)
-        fd, tmp = tempfile.mkstemp(dir=target.parent, prefix=f".{target.name}.", suffix=".tmp")
-        try:
-            # mkstemp makes the file private (0600): give it the old file's bits, or what a new
-            # file would get under the umask.
-            os.fchmod(fd, stat.S_IMODE(mode) if mode is not None else 0o666 & ~_umask())
-            with os.fdopen(fd, "wb") as f:
-                f.write(data)
-                f.flush()
-                os.fsync(f.fileno())
-            os.replace(tmp, target)
-        except BaseException:
-            os.unlink(tmp)
-            raise
+    try:
+        with interrupts.writing():  # the command's Ctrl-C waits for the file to be whole
+            _write(target, mode, data)
+    except OSError as e:  # a full disk, a folder that cannot be made: name the file
+        raise UvrpError(f"{path}: cannot be written ({e.strerror or e})") from None
     return path
+
+
+def _write(target: Path, mode: int | None, data: bytes) -> None:
+    """The write itself: into a device as it is, else through a temporary renamed into place."""
+    if mode is not None and not stat.S_ISREG(mode):
+        with open(target, "wb") as f:
+            f.write(data)
+        return
+    target.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(dir=target.parent, prefix=f".{target.name}.", suffix=".tmp")
+    try:
+        # mkstemp makes the file private (0600): give it the old file's bits, or what a new
+        # file would get under the umask.
+        os.fchmod(fd, stat.S_IMODE(mode) if mode is not None else 0o666 & ~_umask())
+        with os.fdopen(fd, "wb") as f:
+            f.write(data)
+            f.flush()
+            os.fsync(f.fileno())
+        os.replace(tmp, target)
+    except BaseException:
+        os.unlink(tmp)
+        raise
 
 
 def _umask() -> int:
@@ -187,7 +210,12 @@ def write_text(path: str | os.PathLike[str], text: str) -> Path:
 
 
 def write_json(path: str | os.PathLike[str], data: Any) -> Path:
-    return write_text(path, json.dumps(data, indent=2, allow_nan=False) + "\n")
+    """Strict JSON: a value JSON cannot hold (NaN, an object) is refused before anything is written."""
+    try:
+        text = json.dumps(data, indent=2, allow_nan=False)
+    except (TypeError, ValueError, RecursionError) as e:
+        raise UvrpError(f"{path}: cannot be written as JSON ({e})") from None
+    return write_text(path, text + "\n")
 
 
 def _number(value: Any, where: str, err: type[UvrpError]) -> float:
@@ -241,7 +269,7 @@ def problem_from_dict(data: Any) -> Problem:
         raise ProblemError(f"format: expected {PROBLEM_FORMAT!r}, got {_shown(fmt)}")
     drones = [
         Drone(_point(_field(d, "depot", f"drones[{k}]"), f"drones[{k}].depot"),
-              {x: v for x, v in d.items() if x != "depot"})
+              {x: v for x, v in d.items() if x not in DRONE_FIELDS})
         for k, d in enumerate(_objects(data, "drones"))
     ]
     missions = [
@@ -249,7 +277,7 @@ def problem_from_dict(data: Any) -> Problem:
             _point(_field(d, "pickup", f"missions[{i}]"), f"missions[{i}].pickup"),
             _point(_field(d, "delivery", f"missions[{i}]"), f"missions[{i}].delivery"),
             _number(_field(d, "weight", f"missions[{i}]"), f"missions[{i}].weight", ProblemError),
-            {x: v for x, v in d.items() if x not in ("pickup", "delivery", "weight")},
+            {x: v for x, v in d.items() if x not in MISSION_FIELDS},
         )
         for i, d in enumerate(_objects(data, "missions"))
     ]
@@ -261,11 +289,12 @@ def problem_from_dict(data: Any) -> Problem:
     for key in ("capacity", "speed"):
         if key not in scalars:
             raise ProblemError(f"{key}: missing")
-    extra = {k: v for k, v in data.items() if k not in _PROBLEM_KEYS}
+    extra = {k: v for k, v in data.items() if k not in PROBLEM_FIELDS}
     return Problem(drones, missions, extra=extra, **scalars)
 
 
 def problem_to_dict(problem: Problem) -> dict[str, Any]:
+    check_problem(problem)
     return {
         "format": PROBLEM_FORMAT,
         "capacity": problem.capacity,
@@ -325,6 +354,7 @@ _SOLUTION_KEYS = {"format", "order", "drones", "objective"}
 
 
 def solution_to_dict(solution: Solution, objective: Any = None, **extra: Any) -> dict[str, Any]:
+    check_solution(solution)
     clash = sorted(_SOLUTION_KEYS & set(extra))
     if clash:
         raise SolutionError(f"{clash[0]}: is a field of the solution file itself, not an extra key")
@@ -342,6 +372,8 @@ def solution_to_dict(solution: Solution, objective: Any = None, **extra: Any) ->
 
 
 def read_solution(path: str | os.PathLike[str], problem: Problem | None = None) -> Solution:
+    if problem is not None:
+        check_problem(problem)
     data = load_json(path, SolutionError)
     try:
         return solution_from_dict(data, problem)

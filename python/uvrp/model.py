@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import dataclasses
 import json
-from collections.abc import Mapping, Sequence
+from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass, field
 from types import MappingProxyType
 from typing import Any
@@ -18,10 +18,43 @@ from .errors import ProblemError, SolutionError
 
 Point = tuple[float, float]
 
+# The keys of a problem file that are not extra keys (see `uvrp.io`).
+PROBLEM_FIELDS = frozenset({"format", "capacity", "speed", "pickup_time", "dropoff_time", "drones", "missions"})
+DRONE_FIELDS = frozenset({"depot"})
+MISSION_FIELDS = frozenset({"pickup", "delivery", "weight"})
 
-def _frozen(extra: Mapping[str, Any] | None, where: str = "extra") -> Mapping[str, Any]:
-    """Extra keys, which must be what a JSON file can hold (they are written back)."""
-    extra = dict(extra or {})
+
+def check_problem(value: Any, where: str = "problem") -> Problem:
+    if not isinstance(value, Problem):
+        raise ProblemError(f"{where}: must be a uvrp.Problem, got {type(value).__name__}")
+    return value
+
+
+def check_solution(value: Any, where: str = "solution") -> Solution:
+    if not isinstance(value, Solution):
+        raise SolutionError(f"{where}: must be a uvrp.Solution, got {type(value).__name__}")
+    return value
+
+
+def _known(changes: Mapping[str, Any], fields: Sequence[str], error: type[Exception]) -> None:
+    for name in changes:
+        if name not in fields:
+            raise error(f"replace: no field {name!r} (fields: {', '.join(fields)})")
+
+
+def _frozen(extra: Mapping[str, Any] | None, fields: frozenset[str], where: str = "extra") -> Mapping[str, Any]:
+    """Extra keys, which must be what a JSON file can hold (they are written back) and must not
+    be one of the object's own `fields` (written back, they would replace them)."""
+    if extra is None:
+        extra = {}
+    if not isinstance(extra, Mapping):
+        raise ProblemError(f"{where}: must be a mapping of extra keys, got {type(extra).__name__}")
+    for key in extra:
+        if not isinstance(key, str):
+            raise ProblemError(f"{where}: keys must be strings, got {key!r}")
+        if key in fields:
+            raise ProblemError(f"{where}: {key!r} is a field of its own, not an extra key")
+    extra = dict(extra)
     try:
         json.dumps(extra, allow_nan=False)
     except (TypeError, ValueError, RecursionError) as e:
@@ -50,7 +83,10 @@ def _point(value: Sequence[float], where: str) -> Point:
 def _index(value: Any, where: str) -> int:
     if isinstance(value, bool) or not hasattr(value, "__index__"):
         raise SolutionError(f"{where}: must be an integer index, got {value!r:.60}")
-    return int(value)
+    index = int(value)
+    if not 0 <= index < 2**32:  # what the engine's indices hold; a real index is far smaller
+        raise SolutionError(f"{where}: must be an index from 0 to 2^32 - 1, got {str(index):.60}")
+    return index
 
 
 @dataclass(frozen=True)
@@ -60,7 +96,7 @@ class Drone:
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "depot", _point(self.depot, "depot"))
-        object.__setattr__(self, "extra", _frozen(self.extra))
+        object.__setattr__(self, "extra", _frozen(self.extra, DRONE_FIELDS))
 
     def __reduce__(self) -> tuple[Any, ...]:
         return (Drone, (self.depot, dict(self.extra)))
@@ -77,7 +113,7 @@ class Mission:
         object.__setattr__(self, "pickup", _point(self.pickup, "pickup"))
         object.__setattr__(self, "delivery", _point(self.delivery, "delivery"))
         object.__setattr__(self, "weight", _float(self.weight, "weight"))
-        object.__setattr__(self, "extra", _frozen(self.extra))
+        object.__setattr__(self, "extra", _frozen(self.extra, MISSION_FIELDS))
 
     def __reduce__(self) -> tuple[Any, ...]:
         return (Mission, (self.pickup, self.delivery, self.weight, dict(self.extra)))
@@ -97,15 +133,18 @@ class Problem:
     engine: _engine.Problem = field(init=False, compare=False, repr=False)
 
     def __post_init__(self) -> None:
-        object.__setattr__(self, "drones", tuple(self.drones))
-        object.__setattr__(self, "missions", tuple(self.missions))
+        for name in ("drones", "missions"):
+            items = getattr(self, name)
+            if isinstance(items, (str, bytes, Mapping)) or not isinstance(items, Iterable):
+                raise ProblemError(f"{name}: must be a sequence, got {type(items).__name__}")
+            object.__setattr__(self, name, tuple(items))
         for name, kind in (("drones", Drone), ("missions", Mission)):
             for j, item in enumerate(getattr(self, name)):
                 if not isinstance(item, kind):
                     raise ProblemError(f"{name}[{j}]: must be a {kind.__name__}, got {type(item).__name__}")
         for name in ("capacity", "speed", "pickup_time", "dropoff_time"):
             object.__setattr__(self, name, _float(getattr(self, name), name))
-        object.__setattr__(self, "extra", _frozen(self.extra))
+        object.__setattr__(self, "extra", _frozen(self.extra, PROBLEM_FIELDS))
         try:
             engine = _engine.Problem(
                 [d.depot for d in self.drones],
@@ -136,6 +175,7 @@ class Problem:
 
     def replace(self, **changes: Any) -> Problem:
         """A copy with some fields changed (validated like any new problem)."""
+        _known(changes, ("drones", "missions", "capacity", "speed", "pickup_time", "dropoff_time", "extra"), ProblemError)
         return dataclasses.replace(self, **changes)
 
     def __reduce__(self) -> tuple[Any, ...]:
@@ -168,5 +208,6 @@ class Solution:
             raise SolutionError(str(e)) from None
 
     def replace(self, **changes: Any) -> Solution:
+        _known(changes, ("order", "drones"), SolutionError)
         return dataclasses.replace(self, **changes)
 

@@ -28,12 +28,17 @@ the same on every run.
 from __future__ import annotations
 
 import math
+import numbers
 import sys
 import time
 from collections.abc import Callable
 
 from .cpsat import FLOAT_SLACK, Geometry, Scales, add_objective, add_route, new_listener, new_solver, solve_in_thread
-from .model import Problem
+from .callbacks import check_callback, says_stop
+from .errors import UvrpError
+from .evaluation import check_mu
+from .limits import MAX_TIME_LIMIT_S
+from .model import Problem, check_problem
 
 MAX_LITERALS = 600
 """Largest model tried, in per-drone arc literals `n (m + 1)^2` (4 drones and 11 missions, 3 and
@@ -59,6 +64,15 @@ def routes_bound(problem: Problem, mu: float, distance: float, time_bound: float
     """A lower bound on `J` from the routes relaxation, at least `mu * distance + (1 - mu) *
     time_bound` up to rounding (the engine's bounds are cuts), or None if the instance is empty
     or too large, or the time or `proceed()` ran out before CP-SAT gave a bound."""
+    check_problem(problem)
+    mu = check_mu(mu)
+    for name, value in (("distance", distance), ("time_bound", time_bound)):
+        if isinstance(value, bool) or not isinstance(value, numbers.Real) or not 0.0 <= value < math.inf:
+            raise UvrpError(f"{name}: must be a finite number at least 0, got {value!r:.60}")
+    if time_limit is not None and (isinstance(time_limit, bool) or not isinstance(time_limit, numbers.Real)
+                                   or not 0.0 <= time_limit <= MAX_TIME_LIMIT_S):
+        raise UvrpError(f"time_limit: must be a number of seconds in [0, {MAX_TIME_LIMIT_S:g}], got {time_limit!r:.60}")
+    check_callback(proceed, "proceed")
     n, m = problem.num_drones, problem.num_missions
     if not applies(problem) or (time_limit is not None and time_limit <= 0.0):
         return None
@@ -89,7 +103,7 @@ def routes_bound(problem: Problem, mu: float, distance: float, time_bound: float
         solver.parameters.max_time_in_seconds = max(0.0, deadline - time.monotonic())
 
     def go_on() -> bool:
-        return (deadline is None or time.monotonic() < deadline) and (proceed is None or proceed())
+        return (deadline is None or time.monotonic() < deadline) and (proceed is None or not says_stop(proceed()))
 
     status = solve_in_thread(solver, model, new_listener(), go_on, "uvrp-relaxation-cpsat")
     if status not in (cp_model.OPTIMAL, cp_model.FEASIBLE):

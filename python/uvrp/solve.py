@@ -18,10 +18,11 @@ from .bounds import lower_bound
 from .engine_solvers import (
     ENGINE_SOLVERS, Clock, check_count, check_engine_params, check_seconds, finishing_time, run_engine,
 )
+from .callbacks import check_callback, says_stop
 from .errors import UvrpError
 from .evaluation import DEFAULT_MU, check_mu, evaluate
 from .exact import DEFAULT_PARAMS as EXACT_DEFAULTS, solve_exact
-from .model import Problem
+from .model import Problem, check_problem
 from .result import Progress, ProgressCallback, Result, proves_optimal
 
 __all__ = ["DEFAULT_SOLVER", "ENGINE_SOLVERS", "SOLVERS", "Progress", "ProgressCallback", "Result",
@@ -63,6 +64,8 @@ def solve(
     search with the best plan so far (`stopped_early`).
     """
     clock = Clock(None)
+    check_problem(problem)
+    check_callback(progress, "progress")
     mu = check_mu(mu)
     _check_solver(solver)
     seed = check_count("seed", seed)
@@ -118,7 +121,7 @@ def _still_wanted(progress: ProgressCallback | None, run: Any, objective: Any, c
         return None
 
     def proceed() -> bool:
-        return progress(Progress(run.iterations, None, clock.elapsed(), objective.cost)) is not False
+        return not says_stop(progress(Progress(run.iterations, None, clock.elapsed(), objective.cost)))
     return proceed
 
 

@@ -67,7 +67,7 @@ fn in_range(name: &str, v: f64, lo: f64, hi: f64) -> Result<(), ProblemError> {
     if v.is_finite() && v >= lo && v <= hi {
         Ok(())
     } else {
-        Err(ProblemError(format!("{name}: must be a number in [{}, {}], got {v}", short(lo), short(hi))))
+        Err(ProblemError(format!("{name}: must be a number in [{}, {}], got {}", short(lo), short(hi), shown(v))))
     }
 }
 
@@ -75,6 +75,17 @@ fn in_range(name: &str, v: f64, lo: f64, hi: f64) -> Result<(), ProblemError> {
 fn short(x: f64) -> String {
     if x == 0.0 {
         "0".into()
+    } else {
+        format!("{x:e}")
+    }
+}
+
+/// A number as an error message shows it: as written when that is short, else in exponent form
+/// (Rust writes 1e-320 and 1e308 with all their digits, which would make a line of hundreds).
+pub fn shown(x: f64) -> String {
+    let plain = format!("{x}");
+    if plain.len() <= 24 {
+        plain
     } else {
         format!("{x:e}")
     }

@@ -197,7 +197,7 @@ fn lower_bounds(py: Python<'_>, problem: &PyProblem, time_limit_s: Option<f64>, 
 /// Seconds as a `Duration`, refusing what it cannot hold (negative, NaN, over ~5e11 years).
 fn duration(name: &str, seconds: f64) -> PyResult<Duration> {
     Duration::try_from_secs_f64(seconds)
-        .map_err(|_| PyValueError::new_err(format!("{name}: must be a non-negative number of seconds that a clock can count, got {seconds}")))
+        .map_err(|_| PyValueError::new_err(format!("{name}: must be a non-negative number of seconds that a clock can count, got {}", uvrp_engine::problem::shown(seconds))))
 }
 
 /// Default parameters of a solver, as a dict.
@@ -236,7 +236,7 @@ fn solve<'py>(
     callback: Option<Py<PyAny>>,
 ) -> PyResult<Bound<'py, PyDict>> {
     if !(0.0..=1.0).contains(&mu) {
-        return Err(PyValueError::new_err(format!("mu: must be in [0, 1], got {mu}")));
+        return Err(PyValueError::new_err(format!("mu: must be in [0, 1], got {}", uvrp_engine::problem::shown(mu))));
     }
     let given = match params {
         Some(d) => d.copy()?,

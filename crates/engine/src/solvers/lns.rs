@@ -59,7 +59,7 @@ use super::plan::{earliest_start_plan, Delta, Incremental, Plan, Regroup, NO_MIS
 use super::sampling::seeded;
 use super::{within, Limits, Observer, Progress, SolveOutput, REPORT_INTERVAL};
 use crate::evaluate::{Cost, Nothing, Recorder, Walk};
-use crate::problem::{distance, Problem};
+use crate::problem::{distance, shown, Problem};
 use crate::solution::Solution;
 use rand::seq::{IndexedRandom, SliceRandom};
 use rand::Rng;
@@ -136,11 +136,11 @@ impl LnsParams {
         }
         for (name, v) in [("start_temperature", self.start_temperature), ("end_temperature", self.end_temperature)] {
             if !(v.is_finite() && v > 0.0) {
-                return Err(format!("{name}: must be a positive number, got {v}"));
+                return Err(format!("{name}: must be a positive number, got {}", shown(v)));
             }
         }
         if !(0.0..=1.0).contains(&self.ruin_rate) {
-            return Err(format!("ruin_rate: must be in [0, 1], got {}", self.ruin_rate));
+            return Err(format!("ruin_rate: must be in [0, 1], got {}", shown(self.ruin_rate)));
         }
         Ok(())
     }

@@ -29,7 +29,7 @@
 use super::sampling::{random_order, seeded, GroupSampler};
 use super::{within, Limits, Observer, Run, SolveOutput};
 use crate::evaluate::{Cost, Evaluator};
-use crate::problem::Problem;
+use crate::problem::{shown, Problem};
 use crate::solution::Solution;
 use rand::Rng;
 
@@ -77,17 +77,17 @@ impl SagaParams {
             if (0.0..=1.0).contains(&v) {
                 Ok(())
             } else {
-                Err(format!("{name}: must be in [0, 1], got {v}"))
+                Err(format!("{name}: must be in [0, 1], got {}", shown(v)))
             }
         };
         ratio("selection_ratio", self.selection_ratio)?;
         ratio("mutation_rate", self.mutation_rate)?;
         ratio("reinsertion_ratio", self.reinsertion_ratio)?;
         if !(self.cooling > 0.0 && self.cooling < 1.0) {
-            return Err(format!("cooling: must be in (0, 1), got {}", self.cooling));
+            return Err(format!("cooling: must be in (0, 1), got {}", shown(self.cooling)));
         }
         if !(self.start_temperature > 0.0 && self.start_temperature.is_finite()) {
-            return Err(format!("start_temperature: must be positive, got {}", self.start_temperature));
+            return Err(format!("start_temperature: must be positive, got {}", shown(self.start_temperature)));
         }
         // Upper ends keep the population's memory (population x slots drones) and the iteration
         // count within what a machine and a u64 hold.
