@@ -597,3 +597,37 @@ def test_a_value_json_cannot_hold_writes_nothing(tmp_path):
     with pytest.raises(uvrp.UvrpError, match="cannot be written as JSON"):
         uvrp.write_solution(out, s, note=float("nan"))
     assert not out.exists() and not list(tmp_path.iterdir())
+
+
+def _children(pid: int) -> list[int]:
+    try:
+        return [int(c) for c in Path(f"/proc/{pid}/task/{pid}/children").read_text().split()]
+    except OSError:
+        return []
+
+
+def _alive(pid: int) -> bool:
+    try:
+        return Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()[0] != "Z"
+    except OSError:
+        return False
+
+
+def test_an_interrupted_experiment_leaves_no_worker_behind(tmp_path):
+    # SIGINT to the command alone (as a job scheduler sends it), not to its process group.
+    import time
+
+    proc = subprocess.Popen([sys.executable, "-m", "_uvrp_entry", "experiment", "table2", "-k", "500", "--sizes", "20,300",
+                             "--workers", "2", "-o", str(tmp_path / "out"), "-q"],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    deadline = time.monotonic() + HANG_S
+    while len(_children(proc.pid)) < 2 and time.monotonic() < deadline and proc.poll() is None:
+        time.sleep(0.05)
+    workers = _children(proc.pid)
+    assert len(workers) >= 2, "the experiment never started its workers"
+    proc.send_signal(signal.SIGINT)
+    _, err = proc.communicate(timeout=HANG_S)
+    assert proc.returncode == 130 and err.strip() == "uvrp: interrupted", err
+    while any(_alive(w) for w in workers) and time.monotonic() < deadline:
+        time.sleep(0.05)
+    assert not any(_alive(w) for w in workers)

@@ -13,6 +13,10 @@ from . import interrupts
 
 def main() -> int:
     interrupts.install()
+    # Worker processes an interrupt ends leave semaphores that multiprocessing's resource
+    # tracker (a process of its own, started with this interpreter's -W options) cleans up, and
+    # warns about on stderr after the command's one line: not a warning meant for a user.
+    sys.warnoptions.append("ignore::UserWarning:multiprocessing.resource_tracker")
     from .cli import main as run
 
     code = run()

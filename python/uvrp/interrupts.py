@@ -15,6 +15,7 @@ counts, and Ctrl-C raises KeyboardInterrupt as Python's default handler does.
 
 from __future__ import annotations
 
+import multiprocessing
 import os
 import signal
 import sys
@@ -27,7 +28,14 @@ _pending = False
 
 def abort() -> None:
     """Leaves now: exit 130 after one line. Only what the process has finished writing stays;
-    solver threads still running native code (CP-SAT) cannot abort the exit this way."""
+    solver threads still running native code (CP-SAT) cannot abort the exit this way. Worker
+    processes (experiments, a local Dask cluster) are stopped first: a SIGINT sent to this
+    process alone would otherwise leave them running as orphans."""
+    try:
+        for child in multiprocessing.active_children():
+            child.terminate()
+    except Exception:  # noqa: BLE001 - the exit must happen whatever a child does
+        pass
     try:
         sys.stdout.flush()
     except Exception:  # noqa: BLE001 - a broken pipe must not stop the exit
