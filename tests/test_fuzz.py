@@ -624,10 +624,17 @@ def test_an_interrupted_experiment_leaves_no_worker_behind(tmp_path):
     while len(_children(proc.pid)) < 2 and time.monotonic() < deadline and proc.poll() is None:
         time.sleep(0.05)
     workers = _children(proc.pid)
-    assert len(workers) >= 2, "the experiment never started its workers"
-    proc.send_signal(signal.SIGINT)
-    _, err = proc.communicate(timeout=HANG_S)
-    assert proc.returncode == 130 and err.strip() == "uvrp: interrupted", err
-    while any(_alive(w) for w in workers) and time.monotonic() < deadline:
-        time.sleep(0.05)
-    assert not any(_alive(w) for w in workers)
+    try:
+        assert len(workers) >= 2, "the experiment never started its workers"
+        proc.send_signal(signal.SIGINT)
+        _, err = proc.communicate(timeout=HANG_S)
+        assert proc.returncode == 130 and err.strip() == "uvrp: interrupted", err
+        while any(_alive(w) for w in workers) and time.monotonic() < deadline:
+            time.sleep(0.05)
+        assert not any(_alive(w) for w in workers)
+    finally:  # a failure must not leave them running either
+        for w in workers:
+            with contextlib.suppress(OSError):
+                os.kill(w, signal.SIGKILL)
+        with contextlib.suppress(OSError):
+            proc.kill()
