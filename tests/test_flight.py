@@ -11,13 +11,14 @@ import threading
 from contextlib import ExitStack
 
 import pytest
+import yaml
 
 pytest.importorskip("cflib")
 
 from fake_crazyflie import FakeCrazyflie  # noqa: E402
 from uvrp import UvrpError, generate, solve  # noqa: E402
 from uvrp.cli import main  # noqa: E402
-from uvrp.flight import FlightAbort, fleet_from_dict, fly  # noqa: E402
+from uvrp.flight import FlightAbort, fleet_from_dict, fly, read_fleet  # noqa: E402
 from uvrp.flight.landing import landing_trajectories  # noqa: E402
 from uvrp.io import write_problem, write_solution  # noqa: E402
 
@@ -58,6 +59,21 @@ def test_each_robot_flies_the_drone_whose_depot_it_stands_on(plan):
      "both stand on drones[0]'s depot"),
     (lambda d: d["robots"]["cf3"].update(enabled=False), "2 enabled robots for 3 drones"),
     (lambda d: d["robots"]["cf3"].update(enabled="yes"), "robots.cf3.enabled: must be true or false"),
+    # One link written two ways (found by a hostile review): two robots would fly one Crazyflie.
+    (lambda d: d["robots"]["cf2"].update(uri="radio://1/80/2M/e7e7e7e700"), "used by more than one robot"),
+    (lambda d: (d["robots"]["cf1"].update(uri="radio://0/80/2M/E7E7E701"), d["robots"]["cf2"].update(uri="radio://0/80/2M/00E7E7E701")),
+     "used by more than one robot"),
+    (lambda d: (d["robots"]["cf1"].update(uri="radio://0/80/2M"), d["robots"]["cf2"].update(uri="radio://0/80/2M/E7E7E7E7E7")),
+     "used by more than one robot"),
+    (lambda d: (d["robots"]["cf1"].update(uri="usb://0"), d["robots"]["cf2"].update(uri="usb://00")), "used by more than one robot"),
+    (lambda d: (d["robots"]["cf1"].update(uri="udp://localhost:1000"), d["robots"]["cf2"].update(uri="udp://LOCALHOST:1000")),
+     "used by more than one robot"),
+    (lambda d: d["robots"]["cf1"].update(uri="radio://0/999/2M/E7E7E7E701"), "robots.cf1.uri: must be"),
+    (lambda d: d["robots"]["cf1"].update(uri="udp://localhost:0"), "robots.cf1.uri: must be"),
+    (lambda d: d["robots"]["cf1"].update(uri="udp://localhost:99999"), "robots.cf1.uri: must be"),
+    (lambda d: d["robots"]["cf1"].update(uri="usb://\u0663"), "robots.cf1.uri: must be"),
+    (lambda d: d["robots"]["cf1"].update(uri="usb://0\n"), "robots.cf1.uri: must be"),
+    (lambda d: d["robots"]["cf1"]["initial_position"].__setitem__(2, 1e300), "z must be in"),
 ])
 def test_a_bad_fleet_file_is_refused_with_the_robot_named(plan, change, message):
     p, _ = plan
@@ -65,6 +81,27 @@ def test_a_bad_fleet_file_is_refused_with_the_robot_named(plan, change, message)
     change(data)
     with pytest.raises(UvrpError, match=message.replace("[", r"\[").replace("'", "'")):
         fleet_from_dict(data, p)
+
+
+def test_a_robot_named_twice_is_refused(tmp_path, plan):
+    p, _ = plan
+    text = yaml.safe_dump(fleet_dict(p, [f"radio://0/80/2M/E7E7E7E70{k}" for k in range(3)]))
+    (tmp_path / "f.yaml").write_text(text.replace("  cf2:", "  cf1:"))
+    with pytest.raises(UvrpError, match="'cf1' appears twice"):
+        read_fleet(tmp_path / "f.yaml", p)
+
+
+def test_an_alias_bomb_is_refused_in_one_short_line(tmp_path, plan):
+    # 381 bytes that stand for 9^9 strings: the message must not write them out.
+    p, _ = plan
+    lines = ["a: &a [" + ", ".join(["x"] * 9) + "]"]
+    for prev, name in zip("abcdefgh", "bcdefghi"):
+        lines.append(f"{name}: &{name} [" + ", ".join([f"*{prev}"] * 9) + "]")
+    lines.append("robots: {cf1: {uri: *i, initial_position: [0, 0, 0]}}")
+    (tmp_path / "f.yaml").write_text("\n".join(lines) + "\n")
+    with pytest.raises(UvrpError, match="robots.cf1.uri: must be") as e:
+        read_fleet(tmp_path / "f.yaml", p)
+    assert len(str(e.value)) < 400
 
 
 def test_a_fleet_file_that_is_not_yaml_is_one_line_error(tmp_path, plan, capsys):

@@ -8,7 +8,7 @@ import signal
 
 
 def _interrupted(signum, frame):  # noqa: ANN001
-    os.write(2, b"\nuvrp: interrupted\n")
+    os.write(2, b"\nuvrp: interrupted\n" if os.isatty(2) else b"uvrp: interrupted\n")
     os._exit(130)  # nothing has been written yet
 
 

@@ -110,7 +110,7 @@ def _first_interrupt_stops() -> Iterator[list[bool]]:
             return
         flag[0] = True
         # One write: a second Ctrl-C cannot cut it in half.
-        os.write(2, b"\nuvrp: interrupted: stopping, keeping the best plan so far (Ctrl-C again to abort)\n")
+        interrupts.say(b"uvrp: interrupted: stopping, keeping the best plan so far (Ctrl-C again to abort)")
 
     try:
         previous = signal.signal(signal.SIGINT, handler)

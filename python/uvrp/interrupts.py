@@ -24,6 +24,8 @@ from contextlib import contextmanager
 
 _writing = 0
 _pending = False
+_owner: int | None = None
+"""The command's own process: forked workers inherit the handler, and leave without a word."""
 
 
 def abort() -> None:
@@ -31,6 +33,8 @@ def abort() -> None:
     solver threads still running native code (CP-SAT) cannot abort the exit this way. Worker
     processes (experiments, a local Dask cluster) are stopped first: a SIGINT sent to this
     process alone would otherwise leave them running as orphans."""
+    if _owner is not None and os.getpid() != _owner:
+        os._exit(130)  # a worker: the command says it once
     try:
         for child in multiprocessing.active_children():
             child.terminate()
@@ -40,8 +44,14 @@ def abort() -> None:
         sys.stdout.flush()
     except Exception:  # noqa: BLE001 - a broken pipe must not stop the exit
         pass
-    os.write(2, b"\nuvrp: interrupted\n")
+    say(b"uvrp: interrupted")
     os._exit(130)
+
+
+def say(line: bytes) -> None:
+    """One line on stderr in one write (a second Ctrl-C cannot cut it in half); on a terminal a
+    new line first, since a progress bar may stand on the current one."""
+    os.write(2, (b"\n" if os.isatty(2) else b"") + line + b"\n")
 
 
 def abort_when_safe() -> None:
@@ -58,6 +68,8 @@ def on_sigint(signum: int, frame: object) -> None:
 
 
 def install() -> None:
+    global _owner
+    _owner = os.getpid()
     signal.signal(signal.SIGINT, on_sigint)
 
 

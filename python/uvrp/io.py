@@ -152,8 +152,26 @@ def write_bytes(path: str | os.PathLike[str], data: bytes) -> Path:
     place, keeping an existing file's permission bits; a symbolic link is followed, so the link
     stays and its target is replaced that way. Anything else that exists (a device such as
     /dev/null or /dev/stdout, a FIFO) is written into directly, since it cannot be replaced.
+    What it refuses is refused by `check_writable` too, before any work.
     """
     path = _path(path)
+    target, mode = writable_target(path)
+    try:
+        if mode is not None and not stat.S_ISREG(mode):
+            # A stream, not held against Ctrl-C: a FIFO nobody reads would block it for ever.
+            with open(target, "wb") as f:
+                f.write(data)
+        else:
+            with interrupts.writing():  # the command's Ctrl-C waits for the file to be whole
+                _replace(target, mode, data)
+    except OSError as e:  # a full disk, a folder that cannot be made: name the file
+        raise UvrpError(f"{path}: cannot be written ({e.strerror or e})") from None
+    return path
+
+
+def writable_target(path: Path) -> tuple[Path, int | None]:
+    """Where a write to `path` lands (a link's target) and the mode of what is there (None:
+    nothing yet); refuses a folder, a read-only file and a link into a missing folder."""
     target = Path(os.path.realpath(path)) if path.is_symlink() else path
     try:
         mode = target.stat().st_mode
@@ -168,20 +186,30 @@ def write_bytes(path: str | os.PathLike[str], data: bytes) -> Path:
         raise UvrpError(f"{path}: the file is read-only; not replacing it")
     if mode is None and target is not path and not target.parent.is_dir():
         raise UvrpError(f"{path}: a link into a folder that does not exist ({target.parent})")
+    return target, mode
+
+
+def check_writable(path: str | os.PathLike[str], option: str) -> None:
+    """Refuses now, before the work whose result goes there, what writing `path` would refuse
+    at the end: a folder, a read-only file, a link into a missing folder, or a place under a
+    file. The message starts with `option`."""
+    path = _path(path)
     try:
-        with interrupts.writing():  # the command's Ctrl-C waits for the file to be whole
-            _write(target, mode, data)
-    except OSError as e:  # a full disk, a folder that cannot be made: name the file
-        raise UvrpError(f"{path}: cannot be written ({e.strerror or e})") from None
-    return path
+        if str(path) == "":
+            raise UvrpError("an empty name")
+        target, mode = writable_target(path)
+        if mode is None:
+            parent = target.parent
+            while not parent.exists() and parent != parent.parent:
+                parent = parent.parent
+            if not parent.is_dir():
+                raise UvrpError(f"{path}: {parent} is not a folder")
+    except UvrpError as e:
+        raise UvrpError(f"{option} {e}") from None
 
 
-def _write(target: Path, mode: int | None, data: bytes) -> None:
-    """The write itself: into a device as it is, else through a temporary renamed into place."""
-    if mode is not None and not stat.S_ISREG(mode):
-        with open(target, "wb") as f:
-            f.write(data)
-        return
+def _replace(target: Path, mode: int | None, data: bytes) -> None:
+    """A regular file's write: through a temporary renamed into place."""
     target.parent.mkdir(parents=True, exist_ok=True)
     fd, tmp = tempfile.mkstemp(dir=target.parent, prefix=f".{target.name}.", suffix=".tmp")
     try:

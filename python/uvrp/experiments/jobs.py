@@ -11,12 +11,15 @@ from __future__ import annotations
 
 import json
 import os
+import stat
 from collections.abc import Callable, Sequence
 from dataclasses import asdict, is_dataclass
 from pathlib import Path
 from typing import Any
 
+from .. import interrupts
 from ..errors import UvrpError
+from ..io import read_text, writable_target, write_text
 from .runners import Runner
 
 JOURNAL_FORMAT = "uvrp-jobs/1"
@@ -50,6 +53,12 @@ class Journal:
                  row_type: type | None = None) -> None:
         """`row_type`: what every row must be (checked on resuming; None: anything)."""
         self.path = Path(directory) / JOURNAL_NAME
+        if self.path.exists() or self.path.is_symlink():
+            # Refused like any output (a folder, a read-only file); a link's target is the journal.
+            target, mode = writable_target(self.path)
+            if mode is not None and not stat.S_ISREG(mode):
+                raise UvrpError(f"{self.path}: is not a regular file, so not a journal")
+            self.path = target
         self.row_type = row_type
         self.header = {"format": JOURNAL_FORMAT, "experiment": experiment, "settings": _plain(settings)}
         self.done: dict[int, tuple[Any, Any]] = {}
@@ -58,14 +67,9 @@ class Journal:
         self._started = resume and self.path.exists()
         if self._started:
             self._read()
-        elif self.path.is_dir():
-            raise UvrpError(f"{self.path}: is a folder, not a journal")
 
     def _read(self) -> None:
-        try:
-            lines = self.path.read_text(encoding="utf-8").splitlines()
-        except (OSError, UnicodeDecodeError) as e:
-            raise UvrpError(f"{self.path}: cannot read the journal ({e})") from None
+        lines = read_text(self.path).splitlines()  # at most MAX_FILE_BYTES; errors name the file
         records = []
         for n, line in enumerate(lines):
             try:
@@ -97,23 +101,19 @@ class Journal:
                 f.write("\n")
 
     def _rewrite(self, lines: list[str]) -> None:
-        tmp = self.path.with_name(self.path.name + ".tmp")
-        tmp.write_text("".join(line + "\n" for line in lines), encoding="utf-8")
-        os.replace(tmp, self.path)
+        write_text(self.path, "".join(line + "\n" for line in lines))  # whole, keeping the file's bits
 
-    def _write_lines(self, records: list[dict[str, Any]], mode: str = "a") -> None:
-        with open(self.path, mode, encoding="utf-8") as f:
-            for r in records:
-                f.write(json.dumps(r, sort_keys=True) + "\n")
+    def _append(self, record: dict[str, Any]) -> None:
+        with interrupts.writing(), open(self.path, "a", encoding="utf-8") as f:  # a whole line or none
+            f.write(json.dumps(record, sort_keys=True) + "\n")
             f.flush()
             os.fsync(f.fileno())
 
     def add(self, job: int, task: Any, row: Any) -> None:
         if not self._started:
-            self.path.parent.mkdir(parents=True, exist_ok=True)
-            self._write_lines([self.header], mode="w")
+            self._rewrite([json.dumps(self.header, sort_keys=True)])
             self._started = True
-        self._write_lines([{"job": job, "task": _plain(task), "row": row}])
+        self._append({"job": job, "task": _plain(task), "row": row})
 
 
 def _difference(a: dict[str, Any], b: dict[str, Any]) -> str:

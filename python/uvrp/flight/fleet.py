@@ -26,9 +26,14 @@ from ..model import Problem
 #: How far (in the plane) a robot's initial position may be from its drone's depot.
 DEPOT_TOLERANCE_M = 0.1
 URI_SCHEMES = ("radio://", "usb://", "udp://")
-#: radio://DONGLE/CHANNEL/RATE[/ADDRESS], usb://N, udp://HOST:PORT.
-URI = re.compile(r"^(radio://\d{1,2}/\d{1,3}/(250K|1M|2M)(/[0-9A-Fa-f]{1,10})?|usb://\d{1,2}"
-                 r"|udp://[A-Za-z0-9.\-]{1,253}:\d{1,5})$")
+#: radio://DONGLE/CHANNEL/RATE[/ADDRESS], usb://N, udp://HOST:PORT (ASCII digits only).
+URI = re.compile(r"radio://([0-9]{1,2})/([0-9]{1,3})/(250K|1M|2M)(?:/([0-9A-Fa-f]{1,10}))?|usb://([0-9]{1,2})"
+                 r"|udp://([A-Za-z0-9.\-]{1,253}):([0-9]{1,5})")
+#: The radio's channels (Crazyradio: 2400 + channel MHz) and cflib's address when none is given.
+MAX_CHANNEL = 125
+DEFAULT_ADDRESS = 0xE7E7E7E7E7
+#: Where a robot may stand before take-off, in height (it is on or near the floor).
+Z_RANGE_M = (-1.0, 10.0)
 
 
 @dataclass(frozen=True)
@@ -57,7 +62,9 @@ def read_fleet(path: str | Path, problem: Problem) -> Fleet:
     path = Path(path)
     text = read_text(path)
     try:
-        data = yaml.safe_load(text)
+        data = yaml.load(text, Loader=_loader())  # noqa: S506 - a safe loader, see _loader
+    except _RepeatedKey as e:
+        raise UvrpError(f"{path}: {e.args[0]} appears twice in one mapping") from None
     except yaml.YAMLError as e:
         raise UvrpError(f"{path}: not a YAML file ({str(e).splitlines()[0]})") from None
     except RecursionError:
@@ -70,10 +77,13 @@ def fleet_from_dict(data: object, problem: Problem, where: str = "fleet") -> Fle
         raise UvrpError(f"{where}: needs a 'robots' mapping (Crazyswarm2's crazyflies.yaml format)")
     robots = [_robot(name, entry, where) for name, entry in data["robots"].items()]
     robots = [r for r in robots if r is not None]
-    uris = [r.uri for r in robots]
+    # The same link written two ways is one link: two robots on it would fly one Crazyflie.
+    links: dict[tuple, Robot] = {}
     for r in robots:
-        if uris.count(r.uri) > 1:
-            raise UvrpError(f"{where}: robots.{r.name}.uri: {r.uri} is used by more than one robot")
+        other = links.setdefault(link(r.uri), r)
+        if other is not r:
+            raise UvrpError(f"{where}: robots.{r.name}.uri: {r.uri} is used by more than one robot (the same "
+                            f"link as robots.{other.name}'s {other.uri})")
     if len(robots) != problem.num_drones:
         raise UvrpError(f"{where}: {len(robots)} enabled robots for {problem.num_drones} drones; "
                         "enable exactly one robot per drone")
@@ -106,13 +116,74 @@ def _robot(name: object, entry: object, where: str) -> Robot | None:
     if not enabled:
         return None
     uri = entry.get("uri")
-    if not isinstance(uri, str) or len(uri) > 300 or not URI.match(uri):
-        raise UvrpError(f"{field}.uri: must be a Crazyflie URI (radio://0/80/2M/E7E7E7E701, usb://0 or "
-                        f"udp://HOST:PORT), got {uri!r:.60}")
+    if not isinstance(uri, str) or len(uri) > 300 or link(uri) is None:
+        raise UvrpError(f"{field}.uri: must be a Crazyflie URI (radio://0/80/2M/E7E7E7E701 with a channel of "
+                        f"0 ... {MAX_CHANNEL}, usb://0 or udp://HOST:PORT with a port of 1 ... 65535), got {_short(uri)}")
     position = entry.get("initial_position")
     if not isinstance(position, list) or len(position) != 3 or not all(_finite(c) for c in position):
-        raise UvrpError(f"{field}.initial_position: must be [x, y, z] in metres, got {str(position)[:60]!r}")
+        raise UvrpError(f"{field}.initial_position: must be [x, y, z] in metres, got {_short(position)}")
+    if not Z_RANGE_M[0] <= position[2] <= Z_RANGE_M[1]:
+        raise UvrpError(f"{field}.initial_position: z must be in [{Z_RANGE_M[0]:g}, {Z_RANGE_M[1]:g}] m (the robot "
+                        f"stands on or near the floor), got {_short(position[2])}")
     return Robot(str(name), uri, (float(position[0]), float(position[1]), float(position[2])))
+
+
+def link(uri: str) -> tuple | None:
+    """What a URI reaches, written one way (None: not a Crazyflie URI): a radio's channel, rate
+    and address (any dongle reaches the same Crazyflie), a USB index, a UDP host and port."""
+    m = URI.fullmatch(uri)
+    if m is None:
+        return None
+    _, channel, rate, address, usb, host, port = m.groups()
+    if channel is not None:
+        if int(channel) > MAX_CHANNEL:
+            return None
+        return ("radio", int(channel), rate, DEFAULT_ADDRESS if address is None else int(address, 16))
+    if usb is not None:
+        return ("usb", int(usb))
+    if not 1 <= int(port) <= 65535:
+        return None
+    return ("udp", host.lower(), int(port))
+
+
+def _short(value: object) -> str:
+    """A value for an error message, bounded however large or self-similar it is (a YAML alias
+    can make a small file stand for a huge list, which `repr` would write out in full)."""
+    import reprlib
+
+    r = reprlib.Repr()
+    r.maxlevel, r.maxlist, r.maxdict, r.maxstring, r.maxother = 3, 4, 4, 60, 60
+    return r.repr(value)[:80]
+
+
+class _RepeatedKey(Exception):
+    pass
+
+
+def _loader():
+    """PyYAML's safe loader (libyaml's when installed: a 4 MB file in seconds, not half a
+    minute), refusing a key twice in one mapping, which it would take silently (the last wins)."""
+    import yaml
+
+    base = getattr(yaml, "CSafeLoader", yaml.SafeLoader)
+
+    class Loader(base):  # type: ignore[misc, valid-type]
+        def construct_mapping(self, node, deep=False):  # noqa: ANN001
+            seen = set()
+            for key_node, _ in node.value:
+                if key_node.tag == "tag:yaml.org,2002:merge":  # `<<: *base`, flattened by the base class
+                    continue
+                key = self.construct_object(key_node, deep=True)
+                try:
+                    repeated = key in seen
+                    seen.add(key)
+                except TypeError:  # an unhashable key: the base class says so
+                    break
+                if repeated:
+                    raise _RepeatedKey(_short(key))
+            return super().construct_mapping(node, deep)
+
+    return Loader
 
 
 def _finite(c: object) -> bool:
