@@ -638,3 +638,32 @@ def test_an_interrupted_experiment_leaves_no_worker_behind(tmp_path):
                 os.kill(w, signal.SIGKILL)
         with contextlib.suppress(OSError):
             proc.kill()
+
+
+def test_outputs_in_the_way_are_found_before_the_work(tmp_path):
+    # Each command knows the files it writes: one in the way stops it before anything runs.
+    from uvrp.experiments import table2
+
+    out = tmp_path / "t2"
+    code, _, _ = run(["experiment", "table2", "-k", "1", "--sizes", "2,3", "--workers", "1", "-q", "-o", str(out)])
+    assert code == 0 and {p.name for p in out.iterdir()} <= set(table2.OUTPUT_FILES)
+    (out / "table2.png").unlink()
+    (out / "table2.png").mkdir()
+    before = (out / "jobs.jsonl").read_bytes()
+    code, _, err = run(["experiment", "table2", "-k", "1", "--sizes", "2,4", "--workers", "1", "-q", "-o", str(out)])
+    assert code == 2 and "table2.png: is a directory" in err and (out / "jobs.jsonl").read_bytes() == before
+
+
+def test_the_demo_writes_only_what_it_checks(tmp_path):
+    from uvrp import demo
+
+    result = demo.run(tmp_path, quiet=True, echo=lambda s: None)
+    assert {p.name for p in tmp_path.iterdir()} == set(demo.OUTPUT_FILES) == {Path(f).name for f in result.files}
+
+
+def test_a_simulation_log_that_cannot_be_written_is_refused_first(tmp_path):
+    (tmp_path / "p.json").write_text(json.dumps(GOOD_PROBLEM))
+    assert run(["solve", str(tmp_path / "p.json"), "-q", "--max-iterations", "5", "-o", str(tmp_path / "s.json")])[0] == 0
+    (tmp_path / "log.json").mkdir()
+    code, out, err = run(["simulate", str(tmp_path / "p.json"), str(tmp_path / "s.json"), "--log", str(tmp_path / "log.json"), "-q"])
+    assert code == 2 and err.startswith("uvrp: error: --log") and out == ""

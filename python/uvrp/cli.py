@@ -20,7 +20,7 @@ from .errors import UvrpError
 from .evaluation import DEFAULT_MU, evaluate
 from .generate import MAX_DRONES, MAX_MISSIONS, PRESETS, generate
 from .limits import MAX_COUNT, MAX_SEED, MAX_TIME_LIMIT_S
-from .io import problem_to_dict, read_problem, read_solution, write_json, write_problem, write_solution
+from .io import check_writable, problem_to_dict, read_problem, read_solution, write_json, write_problem, write_solution
 from .progress import JobBar, SimBar, SolverBar, bar
 from .solve import DEFAULT_SOLVER, SOLVERS, solve
 
@@ -144,8 +144,11 @@ def _not_an_input(output: Path | None, *inputs: Path, option: str = "-o") -> Non
             raise UvrpError(f"{option} {output}: refusing to overwrite the input file")
 
 
-def _output_folder(folder: Path) -> None:
-    """Checks before any work that `folder` can take the results (made if missing)."""
+def _output_folder(folder: Path, names: tuple[str, ...] = ()) -> None:
+    """Checks before any work that `folder` can take the results (made if missing), and that
+    none of the files `names` it will hold is in the way (a folder, a read-only file)."""
+    if str(folder) == "":
+        raise UvrpError("-o: an empty name; give a folder (. for this one)")
     if folder.exists() and not folder.is_dir():
         raise UvrpError(f"-o {folder}: exists and is not a folder")
     try:
@@ -154,6 +157,8 @@ def _output_folder(folder: Path) -> None:
         raise UvrpError(f"-o {folder}: cannot be made ({e.strerror or e})") from None
     if not os.access(folder, os.W_OK):
         raise UvrpError(f"-o {folder}: the folder is not writable")
+    for name in names:
+        check_writable(folder / name, "-o")
 
 
 def _writable_folder(folder: Path, option: str) -> None:
@@ -229,8 +234,9 @@ def cmd_evaluate(a: argparse.Namespace) -> int:
 
 
 def cmd_table2(a: argparse.Namespace) -> int:
-    _output_folder(a.output)
     from .experiments import table2
+
+    _output_folder(a.output, table2.OUTPUT_FILES)
 
     sizes = table2.SIZES if not a.sizes else tuple(a.sizes)
     todo = a.instances * len(sizes)
@@ -240,8 +246,9 @@ def cmd_table2(a: argparse.Namespace) -> int:
 
 
 def cmd_pareto(a: argparse.Namespace) -> int:
-    _output_folder(a.output)
     from .experiments import pareto
+
+    _output_folder(a.output, pareto.OUTPUT_FILES)
 
     solvers = tuple(a.solvers)
     unknown = [s for s in solvers if s not in SOLVERS or s == "exact"]
@@ -259,6 +266,7 @@ def cmd_simulate(a: argparse.Namespace) -> int:
 
     log = a.log if a.log is not None else a.solution.with_suffix(".simlog.json")
     _not_an_input(log, a.problem, a.solution, option="--log")
+    check_writable(log, "--log")  # known before simulating, not after
     problem = read_problem(a.problem)
     solution = read_solution(a.solution, problem)
     cfg = SimConfig(latency_s=a.latency_ms / 1000.0, drop_rate=a.drop_rate, gui=a.gui, dynamics=a.dynamics)
@@ -277,6 +285,7 @@ def cmd_fly(a: argparse.Namespace) -> int:
     log = a.log if a.log is not None else a.solution.with_suffix(".flightlog.json")
     _not_an_input(log, a.problem, a.solution, a.fleet, option="--log")
     _writable_folder(log.parent, "--log")  # known before flying, not after
+    check_writable(log, "--log")
     problem = read_problem(a.problem)
     solution = read_solution(a.solution, problem)
     fleet = read_fleet(a.fleet, problem)
@@ -292,8 +301,9 @@ def cmd_fly(a: argparse.Namespace) -> int:
 
 
 def cmd_sim_vs_predicted(a: argparse.Namespace) -> int:
-    _output_folder(a.output)
     from .experiments import sim_vs_predicted as svp
+
+    _output_folder(a.output, svp.OUTPUT_FILES)
 
     sizes = svp.SIZES if not a.sizes else tuple(a.sizes)
     if a.solver not in SOLVERS or a.solver == "exact":
@@ -310,6 +320,7 @@ def cmd_plot(a: argparse.Namespace) -> int:
 
     for name in PLAN_FILES:  # a file there may be a link to an input
         _not_an_input(a.output / name, a.problem, a.solution)
+    _output_folder(a.output, PLAN_FILES)
     problem = read_problem(a.problem)
     solution = read_solution(a.solution, problem)
     for path in plot_plan(problem, solution, a.output):
@@ -358,8 +369,9 @@ def _jobs(a: argparse.Namespace, b) -> dict:
 
 
 def cmd_demo(a: argparse.Namespace) -> int:
-    _output_folder(a.output)
     from . import demo
+
+    _output_folder(a.output, demo.OUTPUT_FILES)
 
     demo.run(a.output, seed=a.seed, quiet=a.quiet)
     return 0

@@ -23,6 +23,9 @@ DEFAULT_DRONES = 5
 DEFAULT_MISSIONS = 25
 DEPOT_SEPARATION_M = 0.6
 DEMO_SOLVERS = ("random", "saga", DEFAULT_SOLVER)
+OUTPUT_FILES = ("problem.json", *(f"solution-{name}.json" for name in DEMO_SOLVERS), "comparison.md",
+                f"simulation-{DEFAULT_SOLVER}.json", "routes.png", "timeline.png", "replay.html")
+"""What `run` writes into its folder (checked by the command before it starts)."""
 
 
 @dataclass(frozen=True)

@@ -53,6 +53,10 @@ class Pareto(ParetoData):
         return write_files(directory, {**self.text_files(), "pareto.png": pareto_image(self)})
 
 
+OUTPUT_FILES = ("pareto.csv", "pareto.md", "pareto.json", "pareto.png", "jobs.jsonl")
+"""What `uvrp experiment pareto` writes into its folder (checked before it starts)."""
+
+
 def run(
     runs: int = 20,
     *,

@@ -209,3 +209,7 @@ def _sim_changes(sim: dict[str, Any] | None) -> tuple[tuple[str, Any], ...]:
     if unknown:
         raise UvrpError(f"sim: SimConfig has no field {unknown[0]!r}")
     return tuple(sorted(sim.items()))
+
+
+OUTPUT_FILES = ("sim-vs-predicted.md", "sim-vs-predicted.csv", "sim-vs-predicted.json", "jobs.jsonl")
+"""What `uvrp experiment sim-vs-predicted` writes into its folder (checked before it starts)."""

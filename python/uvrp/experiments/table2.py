@@ -72,6 +72,10 @@ class Table2(Table2Data):
         return write_files(directory, {**self.text_files(), "table2.png": table2_image(self)})
 
 
+OUTPUT_FILES = ("table2.md", "table2.csv", "instances.csv", "table2.json", "table2.png", "jobs.jsonl")
+"""What `uvrp experiment table2` writes into its folder (checked before it starts)."""
+
+
 def run(
     instances: int = 100,
     sizes: Sequence[tuple[int, int]] = SIZES,
