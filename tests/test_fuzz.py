@@ -667,3 +667,54 @@ def test_a_simulation_log_that_cannot_be_written_is_refused_first(tmp_path):
     (tmp_path / "log.json").mkdir()
     code, out, err = run(["simulate", str(tmp_path / "p.json"), str(tmp_path / "s.json"), "--log", str(tmp_path / "log.json"), "-q"])
     assert code == 2 and err.startswith("uvrp: error: --log") and out == ""
+
+
+def _serve(mode: str):
+    """A local port that accepts and then stays silent, or answers like a web server."""
+    import socket
+    import threading
+
+    server = socket.socket()
+    server.bind(("127.0.0.1", 0))
+    server.listen(4)
+    held = []
+
+    def loop() -> None:
+        while True:
+            try:
+                conn, _ = server.accept()
+            except OSError:
+                return
+            held.append(conn)
+            if mode == "http":
+                with contextlib.suppress(OSError):
+                    conn.recv(100)
+                    conn.sendall(b"HTTP/1.1 200 OK\r\nContent-Length: 5\r\n\r\nhello" * 100)
+
+    threading.Thread(target=loop, daemon=True).start()
+    return server, f"tcp://127.0.0.1:{server.getsockname()[1]}"
+
+
+@pytest.mark.parametrize("mode, message", [("silent", "no Dask scheduler answered within"),
+                                           ("http", "something answered, but not a Dask scheduler")])
+def test_a_scheduler_address_that_is_not_one_fails_in_bounded_time(monkeypatch, mode, message):
+    pytest.importorskip("distributed")
+    import uvrp
+    from uvrp.experiments import dask_runner
+
+    monkeypatch.setattr(dask_runner, "CONNECT_TIMEOUT_S", 1)
+    server, address = _serve(mode)
+    try:
+        with pytest.raises(uvrp.UvrpError, match=message):
+            dask_runner.DaskRunner(address).map(abs, [1])
+    finally:
+        server.close()
+
+
+def test_a_tls_scheduler_without_certificates_is_one_line():
+    pytest.importorskip("distributed")
+    import uvrp
+    from uvrp.experiments import dask_runner
+
+    with pytest.raises(uvrp.UvrpError, match="needs TLS certificates"):
+        dask_runner.DaskRunner("tls://127.0.0.1:1").map(abs, [1])

@@ -63,8 +63,9 @@ def _size(text: str) -> tuple[int, int]:
         n, m = (int(x) for x in text.split(","))
     except ValueError:
         raise argparse.ArgumentTypeError(f"expected N,M such as 4,60, got {text!r:.40}") from None
-    if not (1 <= n <= 10_000 and 1 <= m <= 1_000_000):
-        raise argparse.ArgumentTypeError(f"N,M: need 1 <= N <= 10000 drones and 1 <= M <= 1000000 missions, got {text:.40}")
+    if not (1 <= n <= MAX_DRONES and 1 <= m <= MAX_MISSIONS):
+        raise argparse.ArgumentTypeError(f"N,M: need 1 <= N <= {MAX_DRONES} drones and 1 <= M <= {MAX_MISSIONS} missions, "
+                                         f"got {text:.40}")
     return n, m
 
 
@@ -344,7 +345,12 @@ def cmd_view(a: argparse.Namespace) -> int:
         title = f"uvrp replay (predicted): {a.inputs[1].name}"
     else:
         raise UvrpError("view: give a simulation log, or a problem and a solution")
-    print(write_replay(log, a.output, title))
+    try:
+        print(write_replay(log, a.output, title))
+    except UvrpError as e:
+        if len(a.inputs) != 1 or str(e).startswith(str(a.output)):
+            raise
+        raise UvrpError(f"{a.inputs[0]}: {e}") from None
     return 0
 
 

@@ -11,6 +11,7 @@ from __future__ import annotations
 import contextlib
 import os
 import re
+import threading
 from collections.abc import Callable, Iterator, Sequence
 from typing import Any, TypeVar
 
@@ -47,10 +48,36 @@ class DaskRunner:
             cluster = LocalCluster(n_workers=self.local_workers, threads_per_worker=1, processes=True,
                                    dashboard_address=None)
             return Client(cluster), cluster
-        try:
-            return Client(self.scheduler, timeout=CONNECT_TIMEOUT_S), None
-        except (OSError, TimeoutError, ValueError, UnicodeError) as e:
-            raise UvrpError(f"--scheduler {self.scheduler}: no Dask scheduler answered ({e})") from None
+        return self._connect(Client), None
+
+    def _connect(self, client_type):
+        """A client of the scheduler, within `CONNECT_TIMEOUT_S` whatever answers there: Dask's
+        own timeout does not cover a peer that accepts and stays silent (it waited for ever)."""
+        box: dict[str, Any] = {}
+
+        def connect() -> None:
+            try:
+                box["client"] = client_type(self.scheduler, timeout=CONNECT_TIMEOUT_S)
+            except BaseException as e:  # noqa: BLE001 - handed to the calling thread
+                box["error"] = e
+
+        thread = threading.Thread(target=connect, name="uvrp-dask-connect", daemon=True)
+        thread.start()
+        thread.join(CONNECT_TIMEOUT_S + 2)
+        where = f"--scheduler {self.scheduler}"
+        if thread.is_alive():
+            raise UvrpError(f"{where}: no Dask scheduler answered within {CONNECT_TIMEOUT_S} s")
+        e = box.get("error")
+        if e is None:
+            return box["client"]
+        if isinstance(e, (OSError, TimeoutError, ValueError, UnicodeError)):
+            raise UvrpError(f"{where}: no Dask scheduler answered ({str(e)[:200]})") from None
+        if isinstance(e, MemoryError):  # what it sent, read as Dask's frames, claimed gigabytes
+            raise UvrpError(f"{where}: something answered, but not a Dask scheduler") from None
+        if isinstance(e, TypeError) and self.scheduler.startswith("tls://"):
+            raise UvrpError(f"{where}: tls:// needs TLS certificates in Dask's configuration "
+                            "(distributed.comm.tls)") from None
+        raise e
 
     def outcomes(self, fn: Callable[[T], R], tasks: Sequence[T]) -> Iterator[Outcome]:
         from distributed import as_completed
