@@ -718,3 +718,16 @@ def test_a_tls_scheduler_without_certificates_is_one_line():
 
     with pytest.raises(uvrp.UvrpError, match="needs TLS certificates"):
         dask_runner.DaskRunner("tls://127.0.0.1:1").map(abs, [1])
+
+
+def test_a_journal_line_changed_by_hand_is_refused_on_resuming(tmp_path):
+    out = tmp_path / "t2"
+    argv = ["experiment", "table2", "-k", "2", "--sizes", "2,3", "--workers", "1", "-q", "-o", str(out)]
+    assert run(argv)[0] == 0
+    journal = out / "jobs.jsonl"
+    lines = journal.read_text().splitlines()
+    record = json.loads(lines[1])
+    record["row"] = {"x": 1}  # it used to crash the table with a KeyError
+    journal.write_text("\n".join([lines[0], json.dumps(record), *lines[2:]]) + "\n")
+    code, _, err = run([*argv, "--resume"])
+    assert code == 2 and "line 2 was changed after it was written" in err

@@ -22,7 +22,9 @@ from ..errors import UvrpError
 from ..io import read_text, writable_target, write_text
 from .runners import Runner
 
-JOURNAL_FORMAT = "uvrp-jobs/1"
+JOURNAL_FORMAT = "uvrp-jobs/2"
+"""2: every job line carries a check of its content, so a line edited or damaged by hand is
+refused on resuming instead of reaching the tables (a changed row crashed them)."""
 JOURNAL_NAME = "jobs.jsonl"
 
 
@@ -89,10 +91,13 @@ class Journal:
                             f"settings ({_difference(settings, self.header['settings'])}); not mixing them: "
                             "choose another -o, or drop --resume to start again")
         for n, r in enumerate(records[1:], start=2):
-            if not (isinstance(r, dict) and set(r) == {"job", "task", "row"} and isinstance(r["job"], int)
+            if not (isinstance(r, dict) and set(r) == {"job", "task", "row", "check"} and isinstance(r["job"], int)
                     and not isinstance(r["job"], bool) and r["row"] is not None
                     and (self.row_type is None or isinstance(r["row"], self.row_type))):
                 raise UvrpError(f"{self.path}: line {n} is not a job record; not resuming from it")
+            if r.pop("check") != _check(r):
+                raise UvrpError(f"{self.path}: line {n} was changed after it was written (its check does not "
+                                "match); not resuming from it")
             if r["job"] in self.done:
                 raise UvrpError(f"{self.path}: line {n}: job {r['job']} is there twice; not resuming from it")
             self.done[r["job"]] = (r["task"], r["row"])
@@ -113,7 +118,15 @@ class Journal:
         if not self._started:
             self._rewrite([json.dumps(self.header, sort_keys=True)])
             self._started = True
-        self._append({"job": job, "task": _plain(task), "row": row})
+        record = {"job": job, "task": _plain(task), "row": _plain(row)}
+        self._append({**record, "check": _check(record)})
+
+
+def _check(record: dict[str, Any]) -> str:
+    """A digest of a job line's content as JSON writes it (floats round-trip exactly)."""
+    import hashlib
+
+    return hashlib.sha256(json.dumps(record, sort_keys=True).encode("utf-8")).hexdigest()[:16]
 
 
 def _difference(a: dict[str, Any], b: dict[str, Any]) -> str:
