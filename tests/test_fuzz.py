@@ -731,3 +731,12 @@ def test_a_journal_line_changed_by_hand_is_refused_on_resuming(tmp_path):
     journal.write_text("\n".join([lines[0], json.dumps(record), *lines[2:]]) + "\n")
     code, _, err = run([*argv, "--resume"])
     assert code == 2 and "line 2 was changed after it was written" in err
+
+
+def test_a_journal_of_one_garbage_line_is_refused_not_dropped(tmp_path):
+    out = tmp_path / "t2"
+    out.mkdir()
+    (out / "jobs.jsonl").write_text("this is not json\n")
+    code, _, err = run(["experiment", "table2", "-k", "1", "--sizes", "2,3", "--workers", "1", "-q", "-o", str(out), "--resume"])
+    assert code == 2 and "line 1 is not a journal's header" in err
+    assert (out / "jobs.jsonl").read_text() == "this is not json\n"

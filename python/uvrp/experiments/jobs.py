@@ -77,6 +77,8 @@ class Journal:
             try:
                 records.append(json.loads(line))
             except (json.JSONDecodeError, RecursionError):
+                if n == 0:  # the header is written whole (never cut short): this is no journal
+                    raise UvrpError(f"{self.path}: line 1 is not a journal's header; not resuming from it") from None
                 if n == len(lines) - 1:  # the last line, cut short by a crash: drop it
                     self._rewrite(lines[:-1])
                     break
