@@ -48,3 +48,21 @@ def test_waiting_without_a_flight_and_a_new_goal_are_not_jams():
     m.update(11.0, {"d0": ((0.5, 0.0), (0.5, 3.0))})
     m.update(11.5, {"d0": ((0.5, 1.0), (0.5, 3.0))})
     assert m.finish(12.0) == []
+
+
+def test_holding_above_the_goal_is_no_jam():
+    # Arrived in the plane: holding there (the drop's service, a descent) cannot get closer.
+    m = JamMonitor(jam_after_s=2.0)
+    end = fly(m, "d0", (1.0, 0.0), [(0.1 * j, 0.0) for j in range(11)] + [(1.0, 0.0)] * 40)
+    assert m.finish(end) == []
+
+
+def test_long_service_times_are_not_jams_in_a_simulation():
+    # Found by a hostile review: 100 s at each pickup and 1000 s at each drop were 11 jams.
+    from uvrp import generate, solve
+    from uvrp.sim import simulate
+
+    p = generate("paper", 2, 3, 4, min_depot_separation=0.6).replace(pickup_time=20.0, dropoff_time=30.0)
+    s = solve(p, "lns", seed=0, max_iterations=2000, params={"threads": 1}).solution
+    report = simulate(p, s, seed=0).report
+    assert report.delivered == 3 and report.jams_cleared == 0 and report.jams_fatal == 0

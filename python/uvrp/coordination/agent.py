@@ -85,11 +85,16 @@ class Agent:
 
     def _apply(self, plan: lp.Plan) -> None:
         plan.apply(self.view)
+        leg = self._legs[self.known]
         self.known += 1
+        # A carry's trajectory first holds the pickup's service: not a flight, so not a jam
+        # (measured as one, every long service time was). Waits for traffic after it count.
+        service = self._p.pickup_time if leg.kind == CARRY else 0.0
         for k, tr in plan.moves:
             if k == self.drone:
                 until = plan.arrival[2] if plan.arrival is not None else tr.end  # an approach ends on arrival
-                self._ways.append((tr.start, until, (tr.points[-1][0], tr.points[-1][1])))
+                start = min(tr.start + service, until)
+                self._ways.append((start, until, (tr.points[-1][0], tr.points[-1][1])))
 
     # -- each control step -------------------------------------------------------------------
 

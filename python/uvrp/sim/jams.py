@@ -6,7 +6,8 @@ progress for `jam_after_s` is *jammed* from its last progress on; the jam *clear
 progress again, and the time it lost is the jam's length. A jam during which the agent still
 flew more than `LIVELOCK_M` (climbs, detours, loops) is a *livelock*. Jams still open when the
 run ends are *fatal*. Waiting at the pickup for the rest of the group, service times and
-holding at home are not flights, so they are never jams.
+holding at home are not flights, so they are never jams; nor is holding above the goal (within
+`PROGRESS_M` in the plane), where no progress in the plane is possible.
 """
 
 from __future__ import annotations
@@ -66,7 +67,9 @@ class JamMonitor:
             way.flown += math.dist(where, way.last) if way.last is not None else 0.0
             way.last = where
             d = math.dist(where, goal)
-            if d <= way.best - PROGRESS_M:
+            # Above its goal an agent cannot get closer in the plane: it descends, or holds for
+            # the drop's service, which is not a jam (measured as one, every long drop was).
+            if d <= way.best - PROGRESS_M or d <= PROGRESS_M:
                 if key in self._open:
                     self.jams.append(Jam(key, self._open.pop(key), t, way.flown))
                 way.best, way.since, way.flown = d, t, 0.0
