@@ -10,7 +10,6 @@ Every bound here is valid whatever time it was given: a time limit only makes it
 
 from __future__ import annotations
 
-import numbers
 import time
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -19,7 +18,7 @@ from . import _engine, relaxation
 from .callbacks import check_callback, says_stop
 from .errors import UvrpError
 from .evaluation import DEFAULT_MU, check_mu
-from .limits import MAX_TIME_LIMIT_S
+from .limits import check_seconds
 from .model import Problem, check_problem
 
 
@@ -60,9 +59,8 @@ def lower_bound(problem: Problem, mu: float = DEFAULT_MU, time_limit: float | No
     check_problem(problem)
     check_callback(proceed, "proceed")
     mu = check_mu(mu)
-    if time_limit is not None and (isinstance(time_limit, bool) or not isinstance(time_limit, numbers.Real)
-                                   or not 0.0 <= time_limit <= MAX_TIME_LIMIT_S):
-        raise UvrpError(f"time_limit: must be a number of seconds in [0, {MAX_TIME_LIMIT_S:g}], got {time_limit!r}")
+    if time_limit is not None:
+        time_limit = check_seconds("time_limit", time_limit)
     if not isinstance(relax, bool):
         raise UvrpError(f"relax: must be True or False, got {relax!r}")
     started = time.monotonic()

@@ -7,16 +7,15 @@ Used by `solve` and by `exact` (for its warm start), so it imports neither.
 
 from __future__ import annotations
 
-import math
 import time
 from dataclasses import dataclass
-from numbers import Integral, Real
+from numbers import Integral
 from typing import Any
 
 from . import _engine
 from .callbacks import says_stop
 from .errors import UvrpError
-from .limits import MAX_COUNT, MAX_TIME_LIMIT_S
+from .limits import MAX_COUNT, check_seconds, finite  # noqa: F401 - check_seconds is imported from here too
 from .model import Problem, Solution
 from .result import Progress, ProgressCallback
 
@@ -37,31 +36,12 @@ def check_count(name: str, value: Any, smallest: int = 0) -> int:
     return int(value)
 
 
-def check_seconds(name: str, value: Any) -> float:
-    """A number of seconds in [0, MAX_TIME_LIMIT_S]."""
-    seconds = _finite(value)
-    if seconds is None or not 0.0 <= seconds <= MAX_TIME_LIMIT_S:
-        raise UvrpError(f"{name}: must be a number of seconds in [0, {MAX_TIME_LIMIT_S:g}], got {value!r}")
-    return seconds
-
-
 def check_number(name: str, value: Any) -> float:
     """A finite real number."""
-    number = _finite(value)
+    number = finite(value)
     if number is None:
         raise UvrpError(f"{name}: must be a finite number, got {value!r}")
     return number
-
-
-def _finite(value: Any) -> float | None:
-    """`value` as a finite float, or None if it is not a real number (bools are not) or too big."""
-    if isinstance(value, bool) or not isinstance(value, Real):
-        return None
-    try:
-        number = float(value)
-    except OverflowError:
-        return None
-    return number if math.isfinite(number) else None
 
 
 class Clock:

@@ -56,7 +56,7 @@ def load_json(path: str | os.PathLike[str], err: type[UvrpError] = UvrpError) ->
         # The C parser guards its own recursion (RecursionError), so depth is checked after it.
         data = json.loads(text, object_pairs_hook=_without_repeats)
     except _RepeatedKey as e:
-        raise err(f"{path}: the key {_shown_key(e.args[0])} appears twice in one object") from None
+        raise err(f"{path}: the key {_shown(e.args[0])} appears twice in one object") from None
     except json.JSONDecodeError as e:
         raise UvrpError(f"{path}: not valid JSON (line {e.lineno}, column {e.colno}: {e.msg})") from None
     except RecursionError:
@@ -88,11 +88,6 @@ def _without_repeats(pairs: list[tuple[str, Any]]) -> dict[str, Any]:
                 raise _RepeatedKey(key)
             seen.add(key)
     return out
-
-
-def _shown_key(key: str) -> str:
-    shown = json.dumps(key)
-    return shown if len(shown) <= 60 else shown[:57] + '..."'
 
 
 def _sane(data: Any) -> bool:

@@ -36,7 +36,8 @@ def check_solution(value: Any, where: str = "solution") -> Solution:
     return value
 
 
-def _known(changes: Mapping[str, Any], fields: Sequence[str], error: type[Exception]) -> None:
+def _known(item: Any, changes: Mapping[str, Any], error: type[Exception]) -> None:
+    fields = [f.name for f in dataclasses.fields(item) if f.init]
     for name in changes:
         if name not in fields:
             raise error(f"replace: no field {name!r} (fields: {', '.join(fields)})")
@@ -175,7 +176,7 @@ class Problem:
 
     def replace(self, **changes: Any) -> Problem:
         """A copy with some fields changed (validated like any new problem)."""
-        _known(changes, ("drones", "missions", "capacity", "speed", "pickup_time", "dropoff_time", "extra"), ProblemError)
+        _known(self, changes, ProblemError)
         return dataclasses.replace(self, **changes)
 
     def __reduce__(self) -> tuple[Any, ...]:
@@ -208,6 +209,6 @@ class Solution:
             raise SolutionError(str(e)) from None
 
     def replace(self, **changes: Any) -> Solution:
-        _known(changes, ("order", "drones"), SolutionError)
+        _known(self, changes, SolutionError)
         return dataclasses.replace(self, **changes)
 

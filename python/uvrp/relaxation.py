@@ -28,7 +28,6 @@ the same on every run.
 from __future__ import annotations
 
 import math
-import numbers
 import sys
 import time
 from collections.abc import Callable
@@ -37,7 +36,7 @@ from .cpsat import FLOAT_SLACK, Geometry, Scales, add_objective, add_route, new_
 from .callbacks import check_callback, says_stop
 from .errors import UvrpError
 from .evaluation import check_mu
-from .limits import MAX_TIME_LIMIT_S
+from .limits import check_seconds, finite
 from .model import Problem, check_problem
 
 MAX_LITERALS = 600
@@ -67,11 +66,10 @@ def routes_bound(problem: Problem, mu: float, distance: float, time_bound: float
     check_problem(problem)
     mu = check_mu(mu)
     for name, value in (("distance", distance), ("time_bound", time_bound)):
-        if isinstance(value, bool) or not isinstance(value, numbers.Real) or not 0.0 <= value < math.inf:
+        if finite(value) is None or value < 0.0:
             raise UvrpError(f"{name}: must be a finite number at least 0, got {value!r:.60}")
-    if time_limit is not None and (isinstance(time_limit, bool) or not isinstance(time_limit, numbers.Real)
-                                   or not 0.0 <= time_limit <= MAX_TIME_LIMIT_S):
-        raise UvrpError(f"time_limit: must be a number of seconds in [0, {MAX_TIME_LIMIT_S:g}], got {time_limit!r:.60}")
+    if time_limit is not None:
+        time_limit = check_seconds("time_limit", time_limit)
     check_callback(proceed, "proceed")
     n, m = problem.num_drones, problem.num_missions
     if not applies(problem) or (time_limit is not None and time_limit <= 0.0):
