@@ -16,6 +16,7 @@ import sys
 import time
 from pathlib import Path
 
+import args as argtypes
 from uvrp.experiments import ProcessRunner, table2
 from uvrp.experiments.dask_runner import DaskRunner
 
@@ -50,8 +51,8 @@ def _timed(fn):
 
 def main() -> None:
     ap = argparse.ArgumentParser()
-    ap.add_argument("--instances", type=int, default=8)
-    ap.add_argument("--short-jobs", type=int, default=400)
+    ap.add_argument("--instances", type=argtypes.count, default=8)
+    ap.add_argument("--short-jobs", type=argtypes.count, default=400)
     a = ap.parse_args()
     with socket.socket() as s:
         s.bind(("127.0.0.1", 0))
@@ -78,8 +79,8 @@ def main() -> None:
         for p in procs:
             p.wait(timeout=20)
     print(f"machine: {platform.machine()} python {sys.version.split()[0]}")
-    print(f"command: {' '.join([sys.executable, *sys.argv])}")
+    print(argtypes.command())
 
 
 if __name__ == "__main__":
-    main()
+    argtypes.run(main)

@@ -6,10 +6,12 @@ Run: .venv/bin/python benchmarks/bench_evaluate.py
 
 from __future__ import annotations
 
+import argparse
 import platform
 import random
 import sys
 
+import args as argtypes
 from uvrp import _engine, generate
 
 
@@ -25,9 +27,14 @@ def run(drones: int = 20, missions: int = 300, repeats: int = 200_000, rounds: i
     print(f"evaluate (n={drones}, m={missions}): {per_eval_us:.3f} us per evaluation, "
           f"{1e6 / per_eval_us:,.0f} evaluations/s on one core (best of {rounds} x {repeats:,})")
     print(f"machine: {platform.machine()} {platform.processor() or ''} python {sys.version.split()[0]}")
-    print("command: .venv/bin/python benchmarks/bench_evaluate.py")
+    print(argtypes.command())
     return per_eval_us
 
 
-if __name__ == "__main__":
+def main() -> None:
+    argparse.ArgumentParser(description=__doc__.splitlines()[0]).parse_args()
     run()
+
+
+if __name__ == "__main__":
+    argtypes.run(main)

@@ -14,8 +14,9 @@ from __future__ import annotations
 
 import argparse
 import math
-import sys
 from dataclasses import dataclass
+
+import args as argtypes
 
 #: Seeds of the held-out instances start here.
 FIRST_SEED = 1000
@@ -104,10 +105,10 @@ def main() -> None:
     from uvrp.experiments.dask_runner import runner_for
 
     ap = argparse.ArgumentParser()
-    ap.add_argument("--instances", type=int, default=25)
+    ap.add_argument("--instances", type=argtypes.count, default=25)
     ap.add_argument("--families", nargs="+", default=list(FAMILIES), choices=list(FAMILIES))
-    ap.add_argument("--workers", type=int, default=2)
-    ap.add_argument("--first-seed", type=int, default=FIRST_SEED,
+    ap.add_argument("--workers", type=argtypes.count, default=2)
+    ap.add_argument("--first-seed", type=argtypes.seed, default=FIRST_SEED,
                     help="tune on other seeds (500...), report on the held-out default")
     ap.add_argument("--scheduler", help="run the flights on this Dask cluster (tcp://HOST:PORT)")
     ap.add_argument("--cluster", choices=("local",), help="start a Dask LocalCluster of --workers processes")
@@ -116,16 +117,16 @@ def main() -> None:
     rows = runner_for(a.workers, a.scheduler, a.cluster).map(fly, jobs, None)
     print(f"{a.instances} instances per family (seeds {a.first_seed}...), one plan and one flight each; time and "
           "distance errors over the runs that finished. Jams per agent (`uvrp.sim.jams`): fatal (open at the end), "
-          "cleared (count and time lost), livelocks (jams flown through). x real time over two worker processes "
-          "on two cores (see bench_sim.py for one idle core).")
+          "cleared (count and time lost), livelocks (jams flown through). x real time over "
+          f"{'the cluster' if a.scheduler else f'{a.workers} worker processes'} (see bench_sim.py for one idle core).")
     print("| family | runs | refused | delivered | collisions | min sep (m) | cut short | fatal jams "
           "| cleared jams (lost) | livelocks | time err mean | time err max | dist err mean "
           "| vertical fallbacks per run | late plans | x real time |")
     print("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|")
     for name in a.families:
         print(summary(name, [r for r in rows if r["family"] == name]))
-    print(f"\ncommand: {' '.join([sys.executable, *sys.argv])}")
+    print("\n" + argtypes.command())
 
 
 if __name__ == "__main__":
-    main()
+    argtypes.run(main)

@@ -72,7 +72,7 @@ def main() -> None:
               f"{max(r['exact_s'] for r in ok):.1f} | {100 * statistics.mean(plan):.2f}% / {100 * max(plan):.2f}% "
               f"| {100 * statistics.mean(slack):.1f}% / {100 * max(slack):.1f}% "
               f"| {100 * statistics.mean(engine):.1f}% / {100 * max(engine):.1f}% | {100 * share:.0f}% |")
-    print(f"\ncommand: {' '.join([sys.executable, *sys.argv])}")
+    print("\n" + argtypes.command())
 
 
 if __name__ == "__main__":

@@ -9,9 +9,9 @@ from __future__ import annotations
 
 import argparse
 import platform
-import sys
 from statistics import fmean
 
+import args as argtypes
 from uvrp.experiments import sim_vs_predicted
 
 
@@ -30,14 +30,14 @@ def run(trials: int = 5) -> tuple[float, float]:
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--trials", type=int, default=5)
+    ap.add_argument("--trials", type=argtypes.count, default=5)
     args = ap.parse_args()
     together, alone = run(args.trials)
     print(f"mean time error: together {100 * together:+.1f}%, alone {100 * alone:+.1f}% "
           f"(interaction {100 * (together - alone):+.1f} points)")
     print(f"machine: {platform.machine()} python {platform.python_version()}")
-    print(f"command: .venv/bin/python benchmarks/bench_interaction.py {' '.join(sys.argv[1:])}".rstrip())
+    print(argtypes.command())
 
 
 if __name__ == "__main__":
-    main()
+    argtypes.run(main)

@@ -16,8 +16,9 @@ from __future__ import annotations
 import argparse
 import json
 import statistics
-import sys
 from pathlib import Path
+
+import args as argtypes
 
 HERE = Path(__file__).resolve().parent / "instances"
 #: (drones, missions, instance seed) of the set; the paper preset, mu = 0.2.
@@ -35,7 +36,7 @@ def run(job: tuple[int, int, int, str, float, int, dict]) -> dict:
     n, m, seed, solver, seconds, run_seed, extra = job
     p = read_problem(HERE / f"{name(n, m, seed)}.json") if (HERE / f"{name(n, m, seed)}.json").exists() \
         else uvrp.generate("paper", n, m, seed)
-    params = {"threads": 1, **extra} if solver == "lns" else None
+    params = {**({"threads": 1} if solver == "lns" else {}), **extra} or None
     r = uvrp.solve(p, solver, seed=run_seed, time_limit=seconds, params=params)
     return {"name": name(n, m, seed), "cost": uvrp.evaluate(p, r.solution).objective.cost, "gap": r.gap,
             "order": list(r.solution.order), "drones": [list(g) for g in r.solution.drones]}
@@ -64,15 +65,20 @@ def main() -> None:
     from uvrp.io import write_problem
 
     ap = argparse.ArgumentParser()
-    ap.add_argument("--solver", default="lns")
-    ap.add_argument("--seconds", type=float, default=5.0)
-    ap.add_argument("--runs", type=int, default=1)
-    ap.add_argument("--workers", type=int, default=2)
+    ap.add_argument("--solver", default="lns", choices=uvrp.SOLVERS)
+    ap.add_argument("--seconds", type=argtypes.seconds, default=5.0)
+    ap.add_argument("--runs", type=argtypes.count, default=1)
+    ap.add_argument("--workers", type=argtypes.count, default=2)
     ap.add_argument("--make", action="store_true")
     ap.add_argument("--update", action="store_true")
-    ap.add_argument("--only", nargs="+", help="instance names to run (default: the whole set)")
-    ap.add_argument("--params", type=json.loads, default={}, help='lns parameters as JSON, e.g. \'{"strings": false}\'')
+    ap.add_argument("--only", nargs="+", choices=[name(*x) for x in SET], metavar="NAME",
+                    help="instance names to run (default: the whole set)")
+    ap.add_argument("--params", type=argtypes.json_object, default={},
+                    help='solver parameters as JSON, e.g. \'{"strings": false}\'')
     a = ap.parse_args()
+    unknown = sorted(set(a.params) - set(uvrp.default_params(a.solver)))
+    if unknown:
+        ap.error(f"--params: {a.solver} has no parameter {unknown[0]!r}")
     if a.make:
         HERE.mkdir(exist_ok=True)
         for n, m, seed in SET:
@@ -95,8 +101,8 @@ def main() -> None:
         ratios.append(mine["cost"] / known["cost"])
         print(f"| {key} | {known['cost']:.2f} | {mine['cost']:.2f} | {ratios[-1]:.4f} | {100 * mine['gap']:.1f}% |")
     print(f"mean ratio {statistics.mean(ratios):.4f}, worst {max(ratios):.4f}")
-    print(f"command: {' '.join([sys.executable, *sys.argv])}")
+    print(argtypes.command())
 
 
 if __name__ == "__main__":
-    main()
+    argtypes.run(main)

@@ -177,7 +177,7 @@ def main() -> None:
                     print(f"| {mu:g} | ({n},{m}) | {t:g} | {cell(vs_pv)} | {cell(vs_or, missing)} | {best}/{len(rs)} |")
                 else:
                     print(f"| {mu:g} | ({n},{m}) | {t:g} | - | {cell(vs_or, missing)} | - |")
-    print(f"\ncommand: {' '.join([sys.executable, *sys.argv])}")
+    print("\n" + argtypes.command())
 
 
 if __name__ == "__main__":

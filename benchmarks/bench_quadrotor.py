@@ -19,6 +19,7 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
+import args as argtypes  # noqa: E402
 from bench_flight import FAMILIES, FIRST_SEED, instance  # noqa: E402
 
 SIZES = ("3,15", "4,20", "5,25", "5,30")
@@ -46,10 +47,10 @@ def main() -> None:
     from uvrp.experiments.runners import ProcessRunner
 
     ap = argparse.ArgumentParser()
-    ap.add_argument("--instances", type=int, default=10)
+    ap.add_argument("--instances", type=argtypes.count, default=10)
     ap.add_argument("--sizes", nargs="+", default=list(SIZES), choices=list(SIZES))
-    ap.add_argument("--workers", type=int, default=2)
-    ap.add_argument("--first-seed", type=int, default=FIRST_SEED)
+    ap.add_argument("--workers", type=argtypes.count, default=2)
+    ap.add_argument("--first-seed", type=argtypes.seed, default=FIRST_SEED)
     a = ap.parse_args()
     jobs = [(size, a.first_seed + k) for size in a.sizes for k in range(a.instances)]
     rows = ProcessRunner(a.workers).map(fly, jobs, None)
@@ -72,8 +73,8 @@ def main() -> None:
               f"| {1000 * statistics.mean(r['track_mean'] for r in rs):.0f} / "
               f"{1000 * max(r['track_max'] for r in rs):.0f} "
               f"| {sum(r['sim_s'] for r in rs) / sum(r['wall_s'] for r in rs):.1f} |")
-    print(f"\ncommand: {' '.join([sys.executable, *sys.argv])}")
+    print("\n" + argtypes.command())
 
 
 if __name__ == "__main__":
-    main()
+    argtypes.run(main)

@@ -22,6 +22,7 @@ import sys
 import time
 from statistics import fmean
 
+import args as argtypes
 from uvrp import generate, solve
 from uvrp.experiments.table2 import SIZES, derived_seed
 
@@ -115,13 +116,15 @@ def exact8(count: int, seed: int) -> None:
 
 def main() -> None:
     ap = argparse.ArgumentParser()
-    ap.add_argument("--instances", type=int, default=10)
-    ap.add_argument("--long-instances", type=int, default=3)
-    ap.add_argument("--long-seconds", type=float, default=10.0)
-    ap.add_argument("--tiny", type=int, default=50)
-    ap.add_argument("--exact8", type=int, default=10)
-    ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--instances", type=argtypes.count_or_none, default=10)
+    ap.add_argument("--long-instances", type=argtypes.count_or_none, default=3)
+    ap.add_argument("--long-seconds", type=argtypes.seconds, default=10.0)
+    ap.add_argument("--tiny", type=argtypes.count_or_none, default=50)
+    ap.add_argument("--exact8", type=argtypes.count_or_none, default=10)
+    ap.add_argument("--seed", type=argtypes.seed, default=0)
     a = ap.parse_args()
+    if not (a.instances or a.tiny or a.exact8 or a.long_instances):
+        ap.error("nothing to run: --instances, --tiny, --exact8 and --long-instances are all 0")
     started = time.strftime("%Y-%m-%d")
     print(f"## Quality benchmark ({started}, {platform.machine()}, python {sys.version.split()[0]})")
     if a.instances:
@@ -132,9 +135,8 @@ def main() -> None:
         exact8(a.exact8, a.seed)
     if a.long_instances:
         fixed_time(a.long_instances, a.long_seconds, a.seed)
-    print(f"\ncommand: .venv/bin/python benchmarks/bench_quality.py --instances {a.instances} "
-          f"--long-instances {a.long_instances} --long-seconds {a.long_seconds:g} --tiny {a.tiny} --exact8 {a.exact8}")
+    print("\n" + argtypes.command())
 
 
 if __name__ == "__main__":
-    main()
+    argtypes.run(main)

@@ -9,6 +9,7 @@ from __future__ import annotations
 import argparse
 from statistics import fmean
 
+import args as argtypes
 from uvrp import generate, solve
 from uvrp.experiments.table2 import SIZES
 
@@ -24,11 +25,15 @@ def run(instances: int = 5) -> dict[tuple[int, int], float]:
         evals = 3 * 200 * 60 + 3 * 500 * 50 + 50
         times[(n, m)] = t
         print(f"| {n}, {m} | {t:.3f} | {evals / t:,.0f} |")
-    print(f"command: .venv/bin/python benchmarks/bench_saga.py --instances {instances}")
+    print(argtypes.command())
     return times
 
 
-if __name__ == "__main__":
-    ap = argparse.ArgumentParser()
-    ap.add_argument("--instances", type=int, default=5)
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--instances", type=argtypes.count, default=5)
     run(ap.parse_args().instances)
+
+
+if __name__ == "__main__":
+    argtypes.run(main)

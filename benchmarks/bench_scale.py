@@ -17,6 +17,13 @@ import resource
 import subprocess
 import sys
 import time
+from pathlib import Path
+
+import args as argtypes
+from uvrp.engine_solvers import ENGINE_SOLVERS
+from uvrp.errors import UvrpError
+
+HERE = Path(__file__).resolve().parent
 
 SIZES = ((20, 300), (50, 1000), (100, 3000), (100, 10000))
 
@@ -43,18 +50,23 @@ def worker(n: int, m: int, solver: str, time_limit: float, stop_after: float | N
 
 
 def run_one(n: int, m: int, solver: str, time_limit: float, stop_after: float | None) -> dict:
-    code = ("import json, sys; sys.path.insert(0, 'benchmarks'); import bench_scale as b; "
+    code = (f"import json, sys; sys.path.insert(0, {str(HERE)!r}); import bench_scale as b; "
             f"print(json.dumps(b.worker({n}, {m}, {solver!r}, {time_limit}, {stop_after})))")
-    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
+    if out.returncode != 0:
+        last = (out.stderr.strip().splitlines() or [f"exit code {out.returncode}"])[-1]
+        raise UvrpError(f"({n}, {m}) {solver}: the solving process failed: {last}")
     return json.loads(out.stdout.strip().splitlines()[-1])
 
 
 def main() -> None:
     ap = argparse.ArgumentParser()
-    ap.add_argument("--time-limit", type=float, default=5.0)
-    ap.add_argument("--solvers", nargs="+", default=["lns", "saga", "random"])
-    ap.add_argument("--stop-after", type=float, default=2.0, help="seconds before the stop request")
+    ap.add_argument("--time-limit", type=argtypes.seconds, default=5.0)
+    ap.add_argument("--solvers", nargs="+", default=["lns", "saga", "random"], choices=ENGINE_SOLVERS)
+    ap.add_argument("--stop-after", type=argtypes.seconds, default=2.0, help="seconds before the stop request")
     a = ap.parse_args()
+    if a.stop_after >= a.time_limit:
+        ap.error("--stop-after must be shorter than --time-limit (the stop is sent during the solve)")
     print(f"time limit {a.time_limit:g} s; stop request after {a.stop_after:g} s")
     print("| n | m | solver | wall (s) | over T (s) | first progress (s) | peak MB | it/s | J | gap | stop answered after (s) |")
     print("|---|---|---|---|---|---|---|---|---|---|---|")
@@ -67,8 +79,8 @@ def main() -> None:
             print(f"| {n} | {m} | {solver} | {r['wall_s']:.2f} | {r['wall_s'] - a.time_limit:+.2f} | {first} "
                   f"| {r['peak_mb']:.0f} | {rate:.0f} | {r['cost']:.1f} | {100 * r['gap']:.1f}% "
                   f"| {s['wall_s'] - a.stop_after:.2f} |", flush=True)
-    print(f"\ncommand: {' '.join([sys.executable, *sys.argv])}")
+    print("\n" + argtypes.command())
 
 
 if __name__ == "__main__":
-    main()
+    argtypes.run(main)

@@ -16,6 +16,7 @@ import platform
 import sys
 from statistics import fmean
 
+import args as argtypes
 from uvrp import generate, solve
 from uvrp.experiments.sim_vs_predicted import DEPOT_SEPARATION_M
 from uvrp.sim import SimConfig, simulate
@@ -39,16 +40,18 @@ def run(trials: int = 3, size: tuple[int, int] = (5, 25), dynamics: str = "integ
                   f"climbs, {r.planning_time_s:.2f} s planning)" + (" (with the one-time compilation)" if first else ""))
     print(f"{size}, {dynamics}: mean {fmean(factors):.1f}x, worst {min(factors):.1f}x faster than real time on one core")
     print(f"machine: {platform.machine()} python {sys.version.split()[0]}")
-    print(f"command: .venv/bin/python benchmarks/bench_sim.py --trials {trials} --size {size[0]},{size[1]} "
-          f"--dynamics {dynamics}")
+    print(argtypes.command())
     return min(factors)
 
 
-if __name__ == "__main__":
-    ap = argparse.ArgumentParser()
-    ap.add_argument("--trials", type=int, default=3)
-    ap.add_argument("--size", default="5,25", help="N,M")
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--trials", type=argtypes.count, default=3)
+    ap.add_argument("--size", type=argtypes.size, default=(5, 25), help="N,M")
     ap.add_argument("--dynamics", choices=("integrator", "quadrotor"), default="integrator")
     a = ap.parse_args()
-    n, m = (int(x) for x in a.size.split(","))
-    run(a.trials, (n, m), a.dynamics)
+    run(a.trials, a.size, a.dynamics)
+
+
+if __name__ == "__main__":
+    argtypes.run(main)

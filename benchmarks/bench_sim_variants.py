@@ -11,12 +11,11 @@ Run: .venv/bin/python benchmarks/bench_sim_variants.py [--trials T] [NAME='{"fie
 from __future__ import annotations
 
 import argparse
-import json
 import platform
-import shlex
-import sys
 from statistics import fmean
 
+import args as argtypes
+from uvrp.errors import UvrpError
 from uvrp.experiments import sim_vs_predicted
 
 
@@ -35,20 +34,33 @@ def summary(name: str, solver: str, rows: list[dict]) -> str:
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--trials", type=int, default=10)
-    ap.add_argument("variants", nargs="*", metavar="NAME=JSON")
+    ap.add_argument("--trials", type=argtypes.count, default=10)
+    ap.add_argument("variants", nargs="*", type=variant, metavar="NAME=JSON")
     args = ap.parse_args()
     variants = {"default": {}}
-    for v in args.variants:
-        name, _, changes = v.partition("=")
-        variants[name] = json.loads(changes)
+    for name, changes in args.variants:
+        if name in variants:
+            ap.error(f"variant {name!r} given twice")
+        variants[name] = changes
     for name, changes in variants.items():
         for solver in ("saga", "lns"):
             result = sim_vs_predicted.run(args.trials, solver=solver, sim=changes)
             print(summary(name, solver, list(result.rows)), flush=True)
     print(f"machine: {platform.machine()} python {platform.python_version()}")
-    print(f"command: .venv/bin/python benchmarks/bench_sim_variants.py {shlex.join(sys.argv[1:])}".rstrip())
+    print(argtypes.command())
+
+
+def variant(text: str) -> tuple[str, dict]:
+    """`NAME={"field": value, ...}`: a name and `SimConfig` changes, all checked before any flight."""
+    name, eq, changes = text.partition("=")
+    if not name or not eq:
+        raise argparse.ArgumentTypeError(f"expected NAME=JSON, got {text!r}")
+    try:
+        sim_vs_predicted.sim_changes(argtypes.json_object(changes))
+    except UvrpError as e:
+        raise argparse.ArgumentTypeError(f"{name}: {e}") from None
+    return name, argtypes.json_object(changes)
 
 
 if __name__ == "__main__":
-    main()
+    argtypes.run(main)

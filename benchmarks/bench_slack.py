@@ -41,9 +41,12 @@ def job(args: tuple[int, int, int, float]) -> dict:
     shortest = uvrp.evaluate(p, uvrp.solve(p, "lns", mu=1.0, seed=0, time_limit=seconds, params={"threads": 1}).solution, 1.0)
     bound = lower_bound(p, mu)
     work = bound.distance / (n * p.speed)
+    # The split is exact only when the bound on J is mu D_lb + (1 - mu) D_lb / (n v): not when
+    # another J_time bound binds, nor when the routes relaxation (small instances) gives J_lb.
+    split = mu * bound.distance + (1 - mu) * work
     return {"seed": seed, "mu": mu, "n": n, "v": p.speed, "J": plan.objective.cost, "D": plan.objective.distance,
             "T": plan.objective.time, "D1": shortest.objective.distance, "D_lb": bound.distance, "T_lb": bound.time,
-            "J_lb": bound.cost, "work_binds": abs(bound.time - work) <= 1e-9 * max(1.0, work)}
+            "J_lb": bound.cost, "adds_up": abs(bound.cost - split) <= 1e-9 * max(1.0, split)}
 
 
 def main() -> None:
@@ -67,12 +70,12 @@ def main() -> None:
         w = r["mu"] + (1 - r["mu"]) / (r["n"] * r["v"])
         parts = (w * (r["D1"] - r["D_lb"]), w * (r["D"] - r["D1"]), (1 - r["mu"]) * (r["T"] - r["D"] / (r["n"] * r["v"])))
         shares.append([x / r["J"] for x in parts])
-        binds = "" if r["work_binds"] else " (work bound not binding: parts do not add up)"
+        binds = "" if r["adds_up"] else " (J_lb is not the work bound's: the parts do not add up to the gap)"
         print(f"| {r['seed']} | {r['J']:.2f} | {r['J_lb']:.2f} | {100 * (r['J'] - r['J_lb']) / r['J']:.1f}% | "
               f"{r['D']:.1f} | {r['D1']:.1f} | {r['D_lb']:.1f} | {r['T']:.1f} | {r['D'] / (r['n'] * r['v']):.1f} | "
               + " | ".join(f"{100 * s:.2f}%" for s in shares[-1]) + f" |{binds}")
     print("| mean | | | | | | | | | " + " | ".join(f"{100 * statistics.mean(s[k] for s in shares):.2f}%" for k in range(3)) + " |")
-    print(f"\ncommand: {' '.join([sys.executable, *sys.argv])}")
+    print("\n" + argtypes.command())
 
 
 if __name__ == "__main__":

@@ -15,7 +15,8 @@ the half margin the safety argument needs (e <= margin / 2).
 from __future__ import annotations
 
 import argparse
-import sys
+
+import args as argtypes
 
 SPEED = 0.5
 DIRECTIONS = {"x": (1, 0, 0), "xy": (1, 1, 0), "xz": (1, 0, 1), "z": (0, 0, 1)}
@@ -61,9 +62,9 @@ def main() -> None:
     from uvrp.sim.config import MARGIN_M, SETTLE_S
 
     ap = argparse.ArgumentParser()
-    ap.add_argument("--turns", type=int, default=6)
-    ap.add_argument("--hovers", type=float, nargs="+", default=[0.0, SETTLE_S["quadrotor"]])
-    ap.add_argument("--workers", type=int, default=2)
+    ap.add_argument("--turns", type=argtypes.count, default=6)
+    ap.add_argument("--hovers", type=argtypes.pause, nargs="+", default=[0.0, SETTLE_S["quadrotor"]])
+    ap.add_argument("--workers", type=argtypes.count, default=2)
     a = ap.parse_args()
     jobs = [(name, period, a.turns, hover) for hover in a.hovers for name in DIRECTIONS for period in PERIODS]
     rows = ProcessRunner(a.workers).map(worst, jobs)
@@ -78,8 +79,8 @@ def main() -> None:
         top = max(mine, key=lambda r: r[3])
         print(f"| {hover:g} | " + " | ".join(f"{1000 * e:.0f}" for e in per)
               + f" | {1000 * top[3]:.0f} ({top[0]}, {top[1]:g} s) | {'yes' if top[3] <= half else 'no'} |")
-    print(f"\ncommand: {' '.join([sys.executable, *sys.argv])}")
+    print("\n" + argtypes.command())
 
 
 if __name__ == "__main__":
-    main()
+    argtypes.run(main)

@@ -274,3 +274,10 @@ def test_the_flown_problem_hovers_at_least_the_settling_time_at_each_stop():
 def test_an_unknown_dynamics_is_refused():
     with pytest.raises(UvrpError, match="SimConfig.dynamics"):
         SimConfig(dynamics="rocket")
+
+
+@pytest.mark.parametrize("field", ["gui", "interaction"])
+def test_a_switch_must_be_true_or_false(field):
+    # "no" is truthy: taken as given it would fly the drones as if alone, or open a window.
+    with pytest.raises(UvrpError, match=f"SimConfig.{field}: must be true or false"):
+        SimConfig(**{field: "no"})

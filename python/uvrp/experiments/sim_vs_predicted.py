@@ -175,7 +175,7 @@ def run(
     trials, sizes = checks.count(trials, "trials"), checks.sizes(sizes)
     instances = checks.count(instances, "instances")
     solver, seed = checks.solver(solver), checks.seed(seed)
-    changes = _sim_changes(sim)
+    changes = sim_changes(sim)
     for n, m in sizes:  # refuse what cannot be flown before the workers start
         _check_flyable(generate("paper", n, m, derived_seed(seed, n, m), min_depot_separation=DEPOT_SEPARATION_M))
     tasks = [Trial(n, m, t, instance_seed(seed, n, m, k), trial_seed(seed, n, m, k, t), solver, changes, k)
@@ -199,15 +199,22 @@ def _check_flyable(problem) -> None:
                         f"longer than the {limit:.0f} s the simulator flies")
 
 
-def _sim_changes(sim: dict[str, Any] | None) -> tuple[tuple[str, Any], ...]:
-    """`sim` as sorted pairs, refusing a field `SimConfig` does not have."""
+def sim_changes(sim: dict[str, Any] | None) -> tuple[tuple[str, Any], ...]:
+    """`sim` as sorted pairs, refusing a field `SimConfig` does not have or a value it refuses
+    (checked here, before any trial flies)."""
     if not sim:
         return ()
     from ..sim import SimConfig  # PyBullet: only when asked for
 
+    if not isinstance(sim, dict):
+        raise UvrpError(f"sim: expected a mapping of SimConfig fields, got {type(sim).__name__}")
     unknown = sorted(set(sim) - {f.name for f in fields(SimConfig)})
     if unknown:
         raise UvrpError(f"sim: SimConfig has no field {unknown[0]!r}")
+    try:
+        SimConfig(**sim)
+    except UvrpError as e:
+        raise UvrpError(f"sim: {e}") from None
     return tuple(sorted(sim.items()))
 
 

@@ -85,6 +85,9 @@ class SimConfig:
                 continue
             if isinstance(value, bool) or not isinstance(value, (int, float)) or not lo <= value <= hi:
                 raise UvrpError(f"SimConfig.{name}: must be a number in [{lo:g}, {hi:g}], got {value!r:.40}")
+        for name in ("gui", "interaction"):
+            if not isinstance(getattr(self, name), bool):
+                raise UvrpError(f"SimConfig.{name}: must be true or false, got {getattr(self, name)!r:.40}")
         self.airspace()  # the levels must fit
 
     @property
