@@ -248,3 +248,43 @@ def test_public_api_is_unchanged():
         assert hasattr(uvrp, name)
     assert uvrp.SOLVERS == ("random", "saga", "lns", "exact")
     assert uvrp.solve.__module__ == "uvrp.solve" and uvrp.Result.__module__ == "uvrp.result"
+
+
+@pytest.mark.parametrize("solver", ["random", "saga", "lns"])
+def test_stopped_early_means_before_the_solvers_own_budget(solver):
+    # The same rule for every solver: a limit below the solver's own budget stops it early.
+    p = generate(drones=3, missions=6, seed=41)
+    assert solve(p, solver, seed=1, max_iterations=5).stopped_early
+    assert not solve(p, solver, seed=1).stopped_early
+
+
+def test_chains_that_never_meet_still_stop_on_their_budget():
+    # sync_every * chains wrapped to 0 in 64 bits: epochs of no iterations, a loop that never
+    # ended and never looked at the clock.
+    p = generate(drones=4, missions=20, seed=42)
+    for params in ({"sync_every": 2**63}, {"chains": 256, "threads": 1, "sync_every": 2**56}):
+        r = solve(p, "lns", seed=0, max_iterations=3000, params=params)
+        assert r.iterations == 3000
+        r.solution.check(p)
+    # Nor is a product that wraps to a small number a silent change of the meeting period.
+    odd = solve(p, "lns", seed=0, max_iterations=3000, params={"chains": 3, "sync_every": 2**64 // 3 + 1})
+    apart = solve(p, "lns", seed=0, max_iterations=3000, params={"chains": 3, "sync_every": 10**9})
+    assert odd.solution == apart.solution
+
+
+@pytest.mark.parametrize("params, message", [
+    ({"start_temperature": 1e308}, r"start_temperature: must be a number in \(0, 1e6\]"),
+    ({"end_temperature": 0.5}, "end_temperature: must be at most start_temperature"),
+])
+def test_temperatures_that_cannot_anneal_are_refused(params, message):
+    # 1e308 times the J / m unit overflowed to a NaN schedule that refused every move.
+    with pytest.raises(UvrpError, match=message):
+        solve(generate(drones=4, missions=20, seed=43), "lns", max_iterations=100, params=params)
+
+
+def test_a_huge_number_in_a_message_is_short():
+    p = generate(drones=2, missions=3, seed=44)
+    with pytest.raises(UvrpError, match=r"got an integer of about 401 digits$"):
+        solve(p, "lns", time_limit=10**400)
+    with pytest.raises(UvrpError, match=r"workers': must be at most 256, got 9.22337e\+18$"):
+        solve(p, "exact", params={"workers": 2**63})

@@ -15,7 +15,7 @@ from typing import Any
 from . import _engine
 from .callbacks import says_stop
 from .errors import UvrpError
-from .limits import MAX_COUNT, check_seconds, finite  # noqa: F401 - check_seconds is imported from here too
+from .limits import MAX_COUNT, check_seconds, finite, shown  # noqa: F401 - check_seconds is imported from here too
 from .model import Problem, Solution
 from .result import Progress, ProgressCallback
 
@@ -32,7 +32,7 @@ def check_count(name: str, value: Any, smallest: int = 0) -> int:
     """An integer in [smallest, 2**64): seeds, iteration limits, integer parameters."""
     if isinstance(value, bool) or not isinstance(value, Integral) or not smallest <= value <= MAX_COUNT:
         at_least = f" (at least {smallest})" if smallest else ""  # the range itself is the solver's to say
-        raise UvrpError(f"{name}: must be a whole number{at_least}, got {value!r:.40}")
+        raise UvrpError(f"{name}: must be a whole number{at_least}, got {shown(value)}")
     return int(value)
 
 
@@ -40,7 +40,7 @@ def check_number(name: str, value: Any) -> float:
     """A finite real number."""
     number = finite(value)
     if number is None:
-        raise UvrpError(f"{name}: must be a finite number, got {value!r}")
+        raise UvrpError(f"{name}: must be a finite number, got {shown(value)}")
     return number
 
 

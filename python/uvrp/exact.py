@@ -51,6 +51,7 @@ from . import relaxation
 from .bounds import LowerBound, lower_bound
 from .cpsat import FLOAT_SLACK, POLL_S, Geometry, Scales, add_objective, add_route, new_listener, new_solver, solve_in_thread
 from .engine_solvers import Clock, EngineRun, check_count, check_seconds, finishing_time, run_engine
+from .limits import shown
 from .callbacks import says_stop
 from .errors import UvrpError
 from .evaluation import evaluate
@@ -58,6 +59,8 @@ from .model import Problem, Solution
 from .result import OPTIMALITY_TOLERANCE, Progress, ProgressCallback, Result, proves_optimal
 
 DEFAULT_PARAMS = {"workers": 2, "hint_time": 0.2, "time_limit": 60.0}
+#: CP-SAT workers at most (each holds a copy of the model), as lns's chains.
+MAX_WORKERS = 256
 
 MAX_LITERALS = 100_000
 """Largest model accepted, in Boolean literals (`model_literals`) times CP-SAT workers (each
@@ -78,8 +81,11 @@ def check_params(given: dict[str, Any]) -> dict[str, Any]:
     if unknown:
         raise UvrpError(f"exact: unknown parameter {unknown[0]!r}")
     params = {**DEFAULT_PARAMS, **given}
+    workers = check_count("exact: parameter 'workers'", params["workers"], smallest=1)
+    if workers > MAX_WORKERS:
+        raise UvrpError(f"exact: parameter 'workers': must be at most {MAX_WORKERS}, got {shown(workers)}")
     return {
-        "workers": check_count("exact: parameter 'workers'", params["workers"], smallest=1),
+        "workers": workers,
         "hint_time": check_seconds("exact: parameter 'hint_time'", params["hint_time"]),
         "time_limit": check_seconds("exact: parameter 'time_limit'", params["time_limit"]),
     }

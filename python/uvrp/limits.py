@@ -2,6 +2,7 @@
 the numeric ranges of problem data: `crates/engine/src/problem.rs`)."""
 
 import math
+import reprlib
 from numbers import Real
 from typing import Any
 
@@ -19,8 +20,24 @@ def check_seconds(name: str, value: Any) -> float:
     """A number of seconds in [0, MAX_TIME_LIMIT_S]."""
     seconds = finite(value)
     if seconds is None or not 0.0 <= seconds <= MAX_TIME_LIMIT_S:
-        raise UvrpError(f"{name}: must be a number of seconds in [0, {MAX_TIME_LIMIT_S:g}], got {value!r}")
+        raise UvrpError(f"{name}: must be a number of seconds in [0, {MAX_TIME_LIMIT_S:g}], got {shown(value)}")
     return seconds
+
+
+def shown(value: Any) -> str:
+    """`value` for an error message, short whatever it is: a huge integer in exponent form (its
+    digits alone can fill a screen, and past 4,300 of them Python refuses to print it), and a
+    container bounded however large or self-similar it is (a YAML alias can make a small file
+    stand for a huge list, which `repr` would write out in full)."""
+    if isinstance(value, int) and not isinstance(value, bool) and abs(value) >= 10**16:
+        if value.bit_length() <= 1000:
+            return f"{float(value):.6g}"
+        return f"an integer of about {int(value.bit_length() * math.log10(2)) + 1:,} digits"
+    r = reprlib.Repr()
+    r.maxlevel, r.maxlist, r.maxtuple, r.maxdict, r.maxstring, r.maxother = 3, 4, 4, 4, 40, 40
+    r.maxlong = 40
+    text = r.repr(value)
+    return text if len(text) <= 60 else text[:57] + "..."
 
 
 def finite(value: Any) -> float | None:

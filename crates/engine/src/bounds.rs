@@ -19,7 +19,8 @@
 //! - `J >= mu * bound(J_dist) + (1 - mu) * bound(J_time)`.
 
 use crate::assignment::{empty_legs_bound, Budget};
-use crate::problem::{distance, Problem};
+use crate::nearest::Sites;
+use crate::problem::Problem;
 use std::time::Instant;
 
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -60,11 +61,10 @@ pub fn lower_bounds_with(p: &Problem, budget: &mut Budget) -> Bounds {
     let depots = p.depots();
     // A group of c_i distinct drones starts no earlier than the c_i-th nearest depot's flight
     // to the pickup, and is home no earlier than the c_i-th nearest depot's flight back.
-    let kth_nearest = |from: [f64; 2], c: usize| {
-        let mut d: Vec<f64> = depots.iter().map(|&k| distance(k, from)).collect();
-        d.sort_by(f64::total_cmp);
-        d[c - 1] / v
-    };
+    // (On a tree of the depots: sorting all of them for every mission took two minutes at
+    // n = 10,000, m = 200,000.)
+    let depot_sites = Sites::new(depots);
+    let kth_nearest = |from: [f64; 2], c: usize| depot_sites.kth_distance(from, c) / v;
     let earliest: Vec<f64> = (0..m).map(|i| kth_nearest(x[i], p.required(i))).collect();
     let home: Vec<f64> = (0..m).map(|i| kth_nearest(y[i], p.required(i))).collect();
     let busy = |i: usize| service + p.carry_time(i);
@@ -75,8 +75,13 @@ pub fn lower_bounds_with(p: &Problem, budget: &mut Budget) -> Bounds {
     let halves: Vec<usize> = (0..m).filter(|&i| 2 * p.required(i) == n).collect();
     let mut chain = 0.0;
     if !heavy.is_empty() {
-        for &i in &heavy {
-            let from_heavy = heavy.iter().filter(|&&j| j != i).map(|&j| distance(y[j], x[i]) / v).fold(f64::INFINITY, f64::min);
+        // The nearest other heavy delivery to each heavy pickup (all pairs took O(heavy^2)).
+        let (heavy_x, heavy_y): (Vec<_>, Vec<_>) = heavy.iter().map(|&i| (x[i], y[i])).unzip();
+        let heavy_sites = Sites::new(&heavy_y);
+        let mut found = Vec::new();
+        for (at, &i) in heavy.iter().enumerate() {
+            heavy_sites.nearest_into(heavy_x[at], at, 1, &mut found);
+            let from_heavy = found.first().map_or(f64::INFINITY, |&(d, _)| d / v);
             chain += busy(i) + earliest[i].min(from_heavy);
         }
         chain += heavy.iter().map(|&i| home[i]).fold(f64::INFINITY, f64::min);

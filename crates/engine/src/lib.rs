@@ -3,6 +3,7 @@
 pub mod assignment;
 pub mod bounds;
 pub mod evaluate;
+mod nearest;
 pub mod problem;
 pub mod solution;
 pub mod solvers;

@@ -22,6 +22,7 @@ from pathlib import Path
 
 from ..errors import UvrpError
 from ..model import Problem
+from ..limits import shown
 
 #: How far (in the plane) a robot's initial position may be from its drone's depot.
 DEPOT_TOLERANCE_M = 0.1
@@ -118,13 +119,13 @@ def _robot(name: object, entry: object, where: str) -> Robot | None:
     uri = entry.get("uri")
     if not isinstance(uri, str) or len(uri) > 300 or link(uri) is None:
         raise UvrpError(f"{field}.uri: must be a Crazyflie URI (radio://0/80/2M/E7E7E7E701 with a channel of "
-                        f"0 ... {MAX_CHANNEL}, usb://0 or udp://HOST:PORT with a port of 1 ... 65535), got {_short(uri)}")
+                        f"0 ... {MAX_CHANNEL}, usb://0 or udp://HOST:PORT with a port of 1 ... 65535), got {shown(uri)}")
     position = entry.get("initial_position")
     if not isinstance(position, list) or len(position) != 3 or not all(_finite(c) for c in position):
-        raise UvrpError(f"{field}.initial_position: must be [x, y, z] in metres, got {_short(position)}")
+        raise UvrpError(f"{field}.initial_position: must be [x, y, z] in metres, got {shown(position)}")
     if not Z_RANGE_M[0] <= position[2] <= Z_RANGE_M[1]:
         raise UvrpError(f"{field}.initial_position: z must be in [{Z_RANGE_M[0]:g}, {Z_RANGE_M[1]:g}] m (the robot "
-                        f"stands on or near the floor), got {_short(position[2])}")
+                        f"stands on or near the floor), got {shown(position[2])}")
     return Robot(str(name), uri, (float(position[0]), float(position[1]), float(position[2])))
 
 
@@ -144,16 +145,6 @@ def link(uri: str) -> tuple | None:
     if not 1 <= int(port) <= 65535:
         return None
     return ("udp", host.lower(), int(port))
-
-
-def _short(value: object) -> str:
-    """A value for an error message, bounded however large or self-similar it is (a YAML alias
-    can make a small file stand for a huge list, which `repr` would write out in full)."""
-    import reprlib
-
-    r = reprlib.Repr()
-    r.maxlevel, r.maxlist, r.maxdict, r.maxstring, r.maxother = 3, 4, 4, 60, 60
-    return r.repr(value)[:80]
 
 
 class _RepeatedKey(Exception):
@@ -180,7 +171,7 @@ def _loader():
                 except TypeError:  # an unhashable key: the base class says so
                     break
                 if repeated:
-                    raise _RepeatedKey(_short(key))
+                    raise _RepeatedKey(shown(key))
             return super().construct_mapping(node, deep)
 
     return Loader

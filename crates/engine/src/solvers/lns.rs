@@ -55,11 +55,12 @@
 //!
 //! One iteration is one move evaluated; iterations are counted over all chains.
 
+use crate::nearest::nearest;
 use super::plan::{earliest_start_plan, Delta, Incremental, Plan, Regroup, NO_MISSION};
 use super::sampling::seeded;
 use super::{within, Limits, Observer, Progress, SolveOutput, REPORT_INTERVAL};
 use crate::evaluate::{Cost, Nothing, Recorder, Walk};
-use crate::problem::{distance, shown, Problem};
+use crate::problem::{shown, Problem};
 use crate::solution::Solution;
 use rand::seq::{IndexedRandom, SliceRandom};
 use rand::Rng;
@@ -121,6 +122,9 @@ impl Default for LnsParams {
     }
 }
 
+/// Largest accepted temperature (in units of `J / m`).
+const MAX_TEMPERATURE: f64 = 1e6;
+
 impl LnsParams {
     pub fn validate(&self) -> Result<(), String> {
         // Upper ends keep memory (a plan per chain, `ruin_size` neighbours per mission) bounded.
@@ -134,10 +138,18 @@ impl LnsParams {
         if self.sync_every == 0 {
             return Err("sync_every: must be at least 1".into());
         }
+        // In units of J / m: beyond 1e6 every move is accepted anyway.
         for (name, v) in [("start_temperature", self.start_temperature), ("end_temperature", self.end_temperature)] {
-            if !(v.is_finite() && v > 0.0) {
-                return Err(format!("{name}: must be a positive number, got {}", shown(v)));
+            if !(v > 0.0 && v <= MAX_TEMPERATURE) {
+                return Err(format!("{name}: must be a number in (0, 1e6], got {}", shown(v)));
             }
+        }
+        if self.end_temperature > self.start_temperature {
+            return Err(format!(
+                "end_temperature: must be at most start_temperature ({}), got {} (the temperature falls)",
+                shown(self.start_temperature),
+                shown(self.end_temperature)
+            ));
         }
         if !(0.0..=1.0).contains(&self.ruin_rate) {
             return Err(format!("ruin_rate: must be in [0, 1], got {}", shown(self.ruin_rate)));
@@ -259,7 +271,9 @@ impl<'p> Chain<'p> {
     /// Runs `budget` iterations (fewer if told to stop); `base` is the run's iteration count
     /// when this epoch began. Returns the iterations done.
     fn run(&mut self, budget: u64, base: u64, shared: &Shared, mut reporter: Option<&mut Reporter<'_, '_>>) -> u64 {
-        let (t0, t1) = (self.params.start_temperature * self.scale, self.params.end_temperature * self.scale);
+        // Finite even for a huge J: an infinite start made the schedule NaN, which refused every move.
+        let finite = |t: f64| t.min(f64::MAX / 4.0);
+        let (t0, t1) = (finite(self.params.start_temperature * self.scale), finite(self.params.end_temperature * self.scale));
         let mut fraction = 0.0;
         let mut unreported = 0;
         let mut it = 0;
@@ -1103,96 +1117,6 @@ fn pickup_neighbours(p: &Problem, k: usize) -> Vec<Vec<usize>> {
     nearest(p.pickups(), p.pickups(), k)
 }
 
-/// For each query point `i`, the indices of the `k` nearest `points` other than `i` itself (ties
-/// to the lower index), found on a uniform grid of about two points per cell, searched ring by
-/// ring until no unseen point can be nearer than the `k`-th found (about O(m k log k) on
-/// spread points). Queries outside the points' box are clamped to it, which keeps the bound.
-fn nearest(points: &[[f64; 2]], queries: &[[f64; 2]], k: usize) -> Vec<Vec<usize>> {
-    let x = points;
-    let m = x.len();
-    let k = k.min(m.saturating_sub(1));
-    let grid = Grid::new(x);
-    let by_distance = |a: &(f64, usize), b: &(f64, usize)| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1));
-    let mut found: Vec<(f64, usize)> = Vec::new();
-    (0..queries.len())
-        .map(|i| {
-            found.clear();
-            let (cx, cy) = grid.cell(queries[i]);
-            for ring in 0.. {
-                grid.ring(cx, cy, ring, |j| {
-                    if j != i {
-                        found.push((distance(queries[i], x[j]), j));
-                    }
-                });
-                // Every point outside the rings so far is at least `ring * side` away.
-                if found.len() >= k {
-                    found.sort_unstable_by(by_distance);
-                    found.truncate(k);
-                    if k == 0 || found[k - 1].0 < ring as f64 * grid.side || ring > grid.cells {
-                        break;
-                    }
-                }
-                if ring > grid.cells {
-                    break;
-                }
-            }
-            found.sort_unstable_by(by_distance);
-            found.iter().take(k).map(|e| e.1).collect()
-        })
-        .collect()
-}
-
-/// Points bucketed in a `cells x cells` grid of squares of side `side`.
-struct Grid {
-    origin: [f64; 2],
-    side: f64,
-    cells: usize,
-    buckets: Vec<Vec<usize>>,
-}
-
-impl Grid {
-    fn new(points: &[[f64; 2]]) -> Self {
-        let (mut lo, mut hi) = ([f64::INFINITY; 2], [f64::NEG_INFINITY; 2]);
-        for q in points {
-            for a in 0..2 {
-                lo[a] = lo[a].min(q[a]);
-                hi[a] = hi[a].max(q[a]);
-            }
-        }
-        let cells = ((points.len() as f64 / 2.0).sqrt().ceil() as usize).clamp(1, 4096);
-        let extent = (hi[0] - lo[0]).max(hi[1] - lo[1]);
-        let side = if extent > 0.0 { extent / cells as f64 } else { 1.0 };
-        let mut grid = Grid { origin: lo, side, cells, buckets: vec![Vec::new(); cells * cells] };
-        for (j, &q) in points.iter().enumerate() {
-            let (cx, cy) = grid.cell(q);
-            grid.buckets[cy * cells + cx].push(j);
-        }
-        grid
-    }
-
-    fn cell(&self, q: [f64; 2]) -> (usize, usize) {
-        // Coordinates are finite and inside the box, so the casts only truncate.
-        let at = |a: usize| (((q[a] - self.origin[a]) / self.side) as usize).min(self.cells - 1);
-        (at(0), at(1))
-    }
-
-    /// Calls `f` with every point in the cells at Chebyshev distance exactly `ring` from `(cx, cy)`.
-    fn ring(&self, cx: usize, cy: usize, ring: usize, mut f: impl FnMut(usize)) {
-        let (cx, cy, r, n) = (cx as i64, cy as i64, ring as i64, self.cells as i64);
-        for y in (cy - r).max(0)..=(cy + r).min(n - 1) {
-            let edge = y == cy - r || y == cy + r;
-            let step = if edge || r == 0 { 1 } else { 2 * r };
-            let mut x = cx - r;
-            while x <= cx + r {
-                if (0..n).contains(&x) {
-                    self.buckets[(y * n + x) as usize].iter().for_each(|&j| f(j));
-                }
-                x += step;
-            }
-        }
-    }
-}
-
 /// The neighbours as first computed, by sorting all others (for tests).
 #[cfg(test)]
 fn pickup_neighbours_by_sorting(p: &Problem, k: usize) -> Vec<Vec<usize>> {
@@ -1201,7 +1125,7 @@ fn pickup_neighbours_by_sorting(p: &Problem, k: usize) -> Vec<Vec<usize>> {
     (0..m)
         .map(|i| {
             let mut others: Vec<usize> = (0..m).filter(|&j| j != i).collect();
-            others.sort_by(|&a, &b| distance(x[i], x[a]).total_cmp(&distance(x[i], x[b])).then(a.cmp(&b)));
+            others.sort_by(|&a, &b| crate::problem::distance(x[i], x[a]).total_cmp(&crate::problem::distance(x[i], x[b])).then(a.cmp(&b)));
             others.truncate(k);
             others
         })
@@ -1256,7 +1180,11 @@ pub fn solve(
     for (at, &i) in plan.order.iter().enumerate() {
         pos[i] = at;
     }
+    // Each chain holds a plan with its snapshots (16 MB at n = 10,000, m = 2,000): building
+    // many of them takes seconds, so no more are built once the time is up.
+    let time_is_up = || limits.time_limit.is_some_and(|t| start.elapsed() >= t);
     let mut chains: Vec<Chain> = (0..params.chains)
+        .take_while(|&c| c == 0 || !time_is_up())
         .map(|c| Chain {
             p: problem,
             rng: seeded(seed ^ (c as u64).wrapping_mul(0x9E37_79B9_7F4A_7C15)),
@@ -1282,21 +1210,23 @@ pub fn solve(
         start,
         time_limit: limits.time_limit,
         planned,
-        chains: params.chains as u64,
+        chains: chains.len() as u64,
         stop: AtomicBool::new(false),
         done: AtomicU64::new(0),
         best_bits: AtomicU64::new(plan.j.max(0.0).to_bits()),
     };
     let cores = std::thread::available_parallelism().map_or(1, |c| c.get());
-    let threads = if params.threads == 0 { params.chains.min(cores) } else { params.threads.min(params.chains) };
+    let threads = if params.threads == 0 { chains.len().min(cores) } else { params.threads.min(chains.len()) };
     let mut done = 0u64;
     let per_chain = params.sync_every;
     loop {
         if shared.stop.load(Ordering::Relaxed) || planned.is_some_and(|p| done >= p) {
             break;
         }
-        let chains_n = params.chains as u64;
-        let epoch = planned.map_or(per_chain * chains_n, |p| (p - done).min(per_chain * chains_n));
+        let chains_n = chains.len() as u64;
+        // Saturating: a huge `sync_every` means chains that never meet, not an epoch of 0
+        // iterations (which wrapped and spun forever, deaf to the clock).
+        let epoch = planned.map_or(per_chain.saturating_mul(chains_n), |p| (p - done).min(per_chain.saturating_mul(chains_n)));
         let share = |c: usize| epoch / chains_n + u64::from((c as u64) < epoch % chains_n);
         let base = done;
         let mut buckets: Vec<Vec<(usize, &mut Chain)>> = (0..threads).map(|_| Vec::new()).collect();
@@ -1330,7 +1260,9 @@ pub fn solve(
         }
     }
     let (solution, cost, _) = chains.swap_remove(winner).best;
-    let finished_budget = planned.is_some_and(|p| done >= p) || (planned.is_none() && limits.time_limit.is_some_and(|t| start.elapsed() >= t));
+    // As for every solver: early means before the run's own budget, whatever ended it (a time
+    // or iteration limit, or the observer).
+    let finished_budget = done >= params.budget(m);
     if let Some(Reporter { observer, .. }) = reporter.as_mut() {
         let j = cost.scalar(mu);
         observer(&Progress { iteration: done, planned, elapsed: start.elapsed().as_secs_f64(), best_cost: j });
@@ -1360,6 +1292,7 @@ fn sync(chains: &mut [Chain], p: &Problem) {
 mod tests {
     use super::*;
     use crate::evaluate::Evaluator;
+    use crate::problem::distance;
     use crate::solution::check;
     use crate::solvers::sampling::instance;
 
@@ -1392,19 +1325,25 @@ mod tests {
     }
 
     #[test]
-    fn a_construction_stopped_at_once_still_returns_a_whole_valid_plan() {
+    fn a_construction_stopped_anywhere_still_returns_a_whole_valid_plan() {
+        // Stopped while the starts are first computed (8 asks there), or later while missions
+        // are scheduled: the rest are flown by the drones free first.
         let p = instance(5, 2000, 8);
-        let mut asked = 0;
-        let s = earliest_start_plan(&p, &mut || {
-            asked += 1;
-            false
-        });
-        assert_eq!(asked, 1);
-        check(&p, &s).unwrap();
+        let whole = earliest_start_plan(&p, &mut || true);
+        for stop_at in [1, 2, 8, 9, 20] {
+            let mut asked = 0;
+            let s = earliest_start_plan(&p, &mut || {
+                asked += 1;
+                asked < stop_at
+            });
+            assert_eq!(asked, stop_at);
+            check(&p, &s).unwrap();
+            assert_ne!(s, whole, "stopped at ask {stop_at}");
+        }
     }
 
     #[test]
-    fn grid_neighbours_are_the_nearest() {
+    fn neighbours_are_the_nearest() {
         for (n, m, seed) in [(2, 1, 1), (2, 2, 2), (3, 40, 3), (3, 300, 4)] {
             let p = instance(n, m, seed);
             for k in [1, 3, 8, 50] {

@@ -4,7 +4,7 @@ pub mod lns;
 mod plan;
 pub mod random;
 pub mod saga;
-mod sampling;
+pub(crate) mod sampling;
 
 use crate::evaluate::Cost;
 use crate::solution::Solution;

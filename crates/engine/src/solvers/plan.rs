@@ -610,10 +610,12 @@ impl Eq for StartKey {}
 /// mission (up to rounding in the last bit of a distance), in about O(m log m + r n) for `r`
 /// re-computations instead of O(m^2 n).
 ///
-/// `proceed()` is asked every few hundred re-computations; once it says no, the missions left
-/// follow in the order of their last known (possibly stale) starts, each with its
-/// earliest-arriving group (O(m n), a moment), so a stopped or timed-out construction still
-/// returns a whole, reasonable plan.
+/// `proceed()` is asked every few hundred key computations; once it says no, the missions left
+/// follow in the order of their last known (possibly stale) starts, then those not yet keyed in
+/// index order, each flown by the drones that are free first (a heap of free times: about
+/// O(m c log n) however large the fleet; the earliest-arriving group, O(n) per mission, took
+/// 10 s of a 3 s limit at n = 10,000, m = 200,000), so a stopped or timed-out construction
+/// still returns a whole plan, at once.
 pub(crate) fn earliest_start_plan(p: &Problem, proceed: &mut dyn FnMut() -> bool) -> Solution {
     let m = p.num_missions();
     let offsets = p.offsets();
@@ -624,25 +626,26 @@ pub(crate) fn earliest_start_plan(p: &Problem, proceed: &mut dyn FnMut() -> bool
         let start = earliest_group(walk, p, i, &mut scratch, &mut buf[..p.required(i)]);
         StartKey { start, carry: p.carry_time(i), mission: i }
     };
-    let mut heap: std::collections::BinaryHeap<StartKey> = (0..m).map(|i| key(&walk, i)).collect();
+    let mut heap: std::collections::BinaryHeap<StartKey> = std::collections::BinaryHeap::with_capacity(m);
     let mut order = Vec::with_capacity(m);
     let mut groups = vec![0u32; p.group_slots()];
+    let mut stopped = false;
+    for i in 0..m {
+        if i % 256 == 255 && !proceed() {
+            stopped = true;
+            break;
+        }
+        heap.push(key(&walk, i));
+    }
+    let keyed = heap.len();
     let mut scratch = Vec::with_capacity(p.num_drones());
-    let mut fly = |walk: &mut Walk, i: usize, order: &mut Vec<usize>| {
-        let (lo, hi) = (offsets[i], offsets[i + 1]);
-        earliest_group(walk, p, i, &mut scratch, &mut groups[lo..hi]);
-        walk.step(p, i, lo, &groups[lo..hi], &mut Nothing);
-        order.push(i);
-    };
     let mut recomputed = 0u32;
-    while let Some(stale) = heap.pop() {
+    while !stopped {
+        let Some(stale) = heap.pop() else { break };
         recomputed = recomputed.wrapping_add(1);
         if recomputed % 256 == 0 && !proceed() {
-            // The rest in the order of their last known starts, without re-computing them.
             heap.push(stale);
-            while let Some(k) = heap.pop() {
-                fly(&mut walk, k.mission, &mut order);
-            }
+            stopped = true;
             break;
         }
         let fresh = key(&walk, stale.mission);
@@ -650,9 +653,37 @@ pub(crate) fn earliest_start_plan(p: &Problem, proceed: &mut dyn FnMut() -> bool
             heap.push(fresh); // `<` is "later" in the reversed order: another may start first
             continue;
         }
-        fly(&mut walk, fresh.mission, &mut order);
+        let (lo, hi) = (offsets[fresh.mission], offsets[fresh.mission + 1]);
+        earliest_group(&walk, p, fresh.mission, &mut scratch, &mut groups[lo..hi]);
+        walk.step(p, fresh.mission, lo, &groups[lo..hi], &mut Nothing);
+        order.push(fresh.mission);
+    }
+    if stopped {
+        let rest: Vec<usize> = std::iter::from_fn(|| heap.pop().map(|k| k.mission)).chain(keyed..m).collect();
+        fly_by_free_drones(p, &mut walk, &rest, &mut groups, &mut order);
     }
     Solution { order, groups }
+}
+
+/// Flies `missions` in turn, each by the drones free first (ties to the lower index).
+fn fly_by_free_drones(p: &Problem, walk: &mut Walk, missions: &[usize], groups: &mut [u32], order: &mut Vec<usize>) {
+    use std::cmp::Reverse;
+    // Free times are finite and non-negative, so their bits order them.
+    let mut free: std::collections::BinaryHeap<Reverse<(u64, u32)>> =
+        walk.drones.iter().enumerate().map(|(k, d)| Reverse((d.free.to_bits(), k as u32))).collect();
+    let offsets = p.offsets();
+    for &i in missions {
+        let (lo, hi) = (offsets[i], offsets[i + 1]);
+        for slot in &mut groups[lo..hi] {
+            *slot = free.pop().expect("a mission needs at most n drones").0 .1;
+        }
+        groups[lo..hi].sort_unstable();
+        walk.step(p, i, lo, &groups[lo..hi], &mut Nothing);
+        for &k in &groups[lo..hi] {
+            free.push(Reverse((walk.drones[k as usize].free.to_bits(), k)));
+        }
+        order.push(i);
+    }
 }
 
 /// The construction as first written, scanning every mission left at every step (for tests).
