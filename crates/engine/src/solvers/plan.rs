@@ -612,10 +612,10 @@ impl Eq for StartKey {}
 ///
 /// `proceed()` is asked every few hundred key computations; once it says no, the missions left
 /// follow in the order of their last known (possibly stale) starts, then those not yet keyed in
-/// index order, each flown by the drones that are free first (a heap of free times: about
-/// O(m c log n) however large the fleet; the earliest-arriving group, O(n) per mission, took
-/// 10 s of a 3 s limit at n = 10,000, m = 200,000), so a stopped or timed-out construction
-/// still returns a whole plan, at once.
+/// index order, each flown by the earliest-arriving among the drones free first (a heap of free
+/// times: about O(m c log n) however large the fleet; the earliest-arriving group of all, O(n)
+/// per mission, took 10 s of a 3 s limit at n = 10,000, m = 200,000), so a stopped or
+/// timed-out construction still returns a whole plan, at once.
 pub(crate) fn earliest_start_plan(p: &Problem, proceed: &mut dyn FnMut() -> bool) -> Solution {
     let m = p.num_missions();
     let offsets = p.offsets();
@@ -665,17 +665,31 @@ pub(crate) fn earliest_start_plan(p: &Problem, proceed: &mut dyn FnMut() -> bool
     Solution { order, groups }
 }
 
-/// Flies `missions` in turn, each by the drones free first (ties to the lower index).
+/// Flies `missions` in turn, each by the earliest-arriving of the `2 c + 16` drones free first
+/// (ties to the lower index): near the earliest-arriving group in quality (most drones free
+/// late are busy far away), at O(c log n) per mission instead of O(n).
 fn fly_by_free_drones(p: &Problem, walk: &mut Walk, missions: &[usize], groups: &mut [u32], order: &mut Vec<usize>) {
     use std::cmp::Reverse;
     // Free times are finite and non-negative, so their bits order them.
     let mut free: std::collections::BinaryHeap<Reverse<(u64, u32)>> =
         walk.drones.iter().enumerate().map(|(k, d)| Reverse((d.free.to_bits(), k as u32))).collect();
     let offsets = p.offsets();
+    let mut pool: Vec<(f64, u32, u64)> = Vec::new();
     for &i in missions {
         let (lo, hi) = (offsets[i], offsets[i + 1]);
-        for slot in &mut groups[lo..hi] {
-            *slot = free.pop().expect("a mission needs at most n drones").0 .1;
+        let c = hi - lo;
+        pool.clear();
+        while pool.len() < 2 * c + 16 {
+            let Some(Reverse((bits, k))) = free.pop() else { break };
+            let d = walk.drones[k as usize];
+            pool.push((d.free + p.approach(d.node, i)[1], k, bits));
+        }
+        pool.sort_unstable_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
+        for (slot, e) in groups[lo..hi].iter_mut().zip(&pool) {
+            *slot = e.1;
+        }
+        for e in &pool[c..] {
+            free.push(Reverse((e.2, e.1)));
         }
         groups[lo..hi].sort_unstable();
         walk.step(p, i, lo, &groups[lo..hi], &mut Nothing);
