@@ -125,3 +125,21 @@ def test_exact_runs_the_relaxation_only_when_its_own_model_ends_unproven(monkeyp
     r = solve(hard, "exact", mu=0.2, seed=0, time_limit=3.0)
     assert not r.optimal and len(calls) == 1 and calls[0] > 0.0
     assert 0.2 * r.bound.distance + 0.8 * r.bound.time <= r.bound.cost <= r.cost
+
+
+def test_a_faint_objective_term_still_gives_a_bound():
+    # mu = 1e-9 gave the distance a weight of one model unit against 2^30 for the time: CP-SAT
+    # spent its whole budget on three missions and found nothing, and the bound was None. (A
+    # case hypothesis found.) The faint term is dropped, which keeps the bound valid.
+    p = Problem(drones=(Drone((0.0, 1.884473738169445)), Drone((0.0, 3.746450873122937)),
+                        Drone((0.0, 3.9772914617882877))),
+                missions=(Mission((0.0, 0.0), (0.0, 1.414602250569166), 1.0),
+                          Mission((1.9024652261150679, 0.0), (0.0, 0.0), 1.0),
+                          Mission((1.0, 1.3729400572825983), (0.0, 0.0), 3.0)),
+                capacity=1.0, speed=0.5)
+    for mu in (1e-9, 1e-12, 1.0 - 1e-9):
+        best = reference.brute_force_optimum(p, mu)
+        bound = alone(p, mu)
+        assert bound is not None and bound <= best + 1e-9 * (1.0 + best)
+        # What it drops is below a millionth of J: the bound is the one of mu at 0 or 1.
+        assert abs(bound - alone(p, round(mu))) <= 1e-6 * best

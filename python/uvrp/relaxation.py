@@ -31,6 +31,7 @@ import math
 import sys
 import time
 from collections.abc import Callable
+from dataclasses import replace
 
 from .cpsat import FLOAT_SLACK, Geometry, Scales, add_objective, add_route, new_listener, new_solver, solve_in_thread
 from .callbacks import check_callback, says_stop
@@ -58,6 +59,20 @@ def applies(problem: Problem) -> bool:
     return problem.num_missions > 0 and literals(problem) <= MAX_LITERALS
 
 
+FAINT_WEIGHT = 1024
+"""Objective weights below this many model units are dropped (see `without_faint_terms`)."""
+
+
+def without_faint_terms(s: Scales) -> Scales:
+    """`s` with a weight of fewer than `FAINT_WEIGHT` units set to 0. Such a weight (mu or
+    1 - mu below about 1e-6) asks CP-SAT to close a 2^60-wide objective a unit at a time: with
+    mu = 1e-9, three missions took the whole budget and gave no bound. Dropping a term of the
+    objective only lowers its optimum, so the bound stays valid; it loses that term, at most
+    about 2^-20 of the largest J."""
+    return replace(s, w_dist=0 if s.w_dist < FAINT_WEIGHT else s.w_dist,
+                   w_time=0 if s.w_time < FAINT_WEIGHT else s.w_time)
+
+
 def routes_bound(problem: Problem, mu: float, distance: float, time_bound: float,
                  time_limit: float | None = None, proceed: Callable[[], bool] | None = None) -> float | None:
     """A lower bound on `J` from the routes relaxation, at least `mu * distance + (1 - mu) *
@@ -79,7 +94,7 @@ def routes_bound(problem: Problem, mu: float, distance: float, time_bound: float
     from ortools.sat.python import cp_model
     deadline = None if time_limit is None else time.monotonic() + time_limit
     g = Geometry(problem)
-    s = Scales.choose(mu, g.horizon_s, g.max_distance_m)
+    s = without_faint_terms(Scales.choose(mu, g.horizon_s, g.max_distance_m))
     model = cp_model.CpModel()
     flies = [[model.NewBoolVar(f"x{k}_{i}") for i in range(m)] for k in range(n)]
     for i in range(m):
@@ -104,7 +119,9 @@ def routes_bound(problem: Problem, mu: float, distance: float, time_bound: float
         return (deadline is None or time.monotonic() < deadline) and (proceed is None or not says_stop(proceed()))
 
     status = solve_in_thread(solver, model, new_listener(), go_on, "uvrp-relaxation-cpsat")
-    if status not in (cp_model.OPTIMAL, cp_model.FEASIBLE):
+    # A bound needs no plan: CP-SAT's best bound holds whenever the search stopped without
+    # finding one too (UNKNOWN), as long as the model is sound.
+    if status not in (cp_model.OPTIMAL, cp_model.FEASIBLE, cp_model.UNKNOWN):
         return None
     bound = s.cost(solver.BestObjectiveBound()) * (1.0 - FLOAT_SLACK)
     return max(0.0, bound) if math.isfinite(bound) else None
