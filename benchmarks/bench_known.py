@@ -86,7 +86,7 @@ def main() -> None:
     chosen = [(n, m, seed) for n, m, seed in SET if not a.only or name(n, m, seed) in a.only]
     jobs = [(n, m, seed, a.solver, a.seconds, r, a.params) for n, m, seed in chosen for r in range(a.runs)]
     rows = ProcessRunner(a.workers).map(run, jobs)
-    print(f"{a.solver} {json.dumps(a.params) if a.params else ''}, {a.seconds:g} s, one thread, {a.runs} run(s) "
+    print(f"{' '.join([a.solver, *([json.dumps(a.params)] if a.params else [])])}, {a.seconds:g} s, one thread, {a.runs} run(s) "
           f"per instance; J / best-known J (mu 0.2)")
     print("| instance | best-known J | J (best of runs) | ratio | gap to bound |")
     print("|---|---|---|---|---|")
