@@ -103,3 +103,16 @@ def test_demo(tmp_path, capsys):
     assert (tmp_path / "cli" / "solution-saga.json").exists()
     names = {f.name for f in result.files}
     assert {"routes.png", "timeline.png", "replay.html", "simulation-lns.json"} <= names
+
+
+def test_a_reader_that_leaves_ends_the_command_quietly(tmp_path):
+    # `uvrp evaluate ... | head -0`: the write to stdout fails with EPIPE. Other tools stop
+    # without a word; uvrp said "uvrp: error: Broken pipe" with exit code 2.
+    assert main(["generate", "-n", "2", "-m", "3", "--seed", "5", "-o", str(tmp_path / "p.json")]) == 0
+    assert main(["solve", str(tmp_path / "p.json"), "--max-iterations", "100", "--quiet",
+                 "-o", str(tmp_path / "s.json")]) == 0
+    cmd = [sys.executable, "-m", "_uvrp_entry", "evaluate", str(tmp_path / "p.json"), str(tmp_path / "s.json")]
+    child = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+    child.stdout.close()
+    _, err = child.communicate(timeout=60)
+    assert (child.returncode, err) == (141, b"")

@@ -521,6 +521,12 @@ def main(argv: list[str] | None = None) -> int:
     except UvrpError as e:
         print(f"uvrp: error: {_one_line(str(e))}", file=sys.stderr)
         return 2
+    except BrokenPipeError as e:
+        if e.filename is None:  # stdout's reader left (`| head`): done, as other tools are
+            os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())  # nor at exit's flush
+            return 141
+        print(f"uvrp: error: {_one_line(f'{e.filename}: {e.strerror or e}')}", file=sys.stderr)
+        return 2
     except OSError as e:
         where = f"{e.filename}: " if e.filename else ""
         print(f"uvrp: error: {_one_line(f'{where}{e.strerror or e}')}", file=sys.stderr)
