@@ -87,6 +87,7 @@ def run(main) -> None:
 
     try:
         main()
+        sys.stdout.flush()  # here, where a reader that left is answered, not at exit
     except KeyboardInterrupt:
         print("interrupted: no table printed", file=sys.stderr)
         sys.exit(130)

@@ -517,7 +517,9 @@ def _one_line(message: str) -> str:
 def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
     try:
-        return args.func(args)
+        code = args.func(args)
+        sys.stdout.flush()  # here, where a reader that left is answered, not at exit
+        return code
     except UvrpError as e:
         print(f"uvrp: error: {_one_line(str(e))}", file=sys.stderr)
         return 2

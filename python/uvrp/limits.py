@@ -29,15 +29,25 @@ def shown(value: Any) -> str:
     digits alone can fill a screen, and past 4,300 of them Python refuses to print it), and a
     container bounded however large or self-similar it is (a YAML alias can make a small file
     stand for a huge list, which `repr` would write out in full)."""
-    if isinstance(value, int) and not isinstance(value, bool) and abs(value) >= 10**16:
-        if value.bit_length() <= 1000:
-            return f"{float(value):.6g}"
-        return f"an integer of about {int(value.bit_length() * math.log10(2)) + 1:,} digits"
-    r = reprlib.Repr()
-    r.maxlevel, r.maxlist, r.maxtuple, r.maxdict, r.maxstring, r.maxother = 3, 4, 4, 4, 40, 40
-    r.maxlong = 40
-    text = r.repr(value)
+    text = _Short().repr(value)
     return text if len(text) <= 60 else text[:57] + "..."
+
+
+def _huge(value: int) -> str:
+    if value.bit_length() <= 1000:
+        return f"{float(value):.6g}"
+    return f"an integer of about {int(value.bit_length() * math.log10(2)) + 1:,} digits"
+
+
+class _Short(reprlib.Repr):
+    """Containers cut short, and integers beyond 10^16, at any depth, in exponent form."""
+
+    def __init__(self) -> None:
+        super().__init__()
+        self.maxlevel, self.maxlist, self.maxtuple, self.maxdict, self.maxstring, self.maxother = 3, 4, 4, 4, 40, 40
+
+    def repr_int(self, x: int, level: int) -> str:
+        return _huge(x) if abs(x) >= 10**16 else repr(x)
 
 
 def finite(value: Any) -> float | None:

@@ -64,8 +64,9 @@ FAINT_WEIGHT = 1024
 
 
 def without_faint_terms(s: Scales) -> Scales:
-    """`s` with a weight of fewer than `FAINT_WEIGHT` units set to 0. Such a weight (mu or
-    1 - mu below about 1e-6) asks CP-SAT to close a 2^60-wide objective a unit at a time: with
+    """`s` with a weight of fewer than `FAINT_WEIGHT` units set to 0. Such a weight (on the
+    paper preset, mu or 1 - mu below about 1e-6; at other scales of distance and time other
+    values) asks CP-SAT to close a 2^60-wide objective a unit at a time: with
     mu = 1e-9, three missions took the whole budget and gave no bound. Dropping a term of the
     objective only lowers its optimum, so the bound stays valid; it loses that term, at most
     about 2^-20 of the largest J."""
@@ -124,4 +125,6 @@ def routes_bound(problem: Problem, mu: float, distance: float, time_bound: float
     if status not in (cp_model.OPTIMAL, cp_model.FEASIBLE, cp_model.UNKNOWN):
         return None
     bound = s.cost(solver.BestObjectiveBound()) * (1.0 - FLOAT_SLACK)
-    return max(0.0, bound) if math.isfinite(bound) else None
+    if not math.isfinite(bound) or (status == cp_model.UNKNOWN and bound <= mu * distance + (1.0 - mu) * time_bound):
+        return None  # nothing learnt beyond the cuts (CP-SAT stopped before any work reports 0)
+    return max(0.0, bound)

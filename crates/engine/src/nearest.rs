@@ -1,11 +1,12 @@
 //! Nearest points in the plane, for the solvers' neighbour lists and the bounds' nearest depots.
 //!
 //! An R*-tree (the `rstar` crate) over the distinct locations, each holding the indices of the
-//! points there in ascending order. A query costs about O(log m + k) however the points lie:
-//! clustered points, one far outlier or thousands at one spot. (A uniform grid over the points'
-//! box put every point of a tight cluster into one cell when one point lay far away, and took
-//! 13 s to set up 10,000 missions.) Ties go to the lower index, as a sort by (distance, index)
-//! would give them.
+//! points there in ascending order, and each distinct query location asked once. A query costs
+//! about O(log m + k) for clustered points, one far outlier or thousands at one spot. (A uniform
+//! grid over the points' box put every point of a tight cluster into one cell when one point
+//! lay far away, and took 13 s to set up 10,000 missions.) Ties go to the lower index, as a sort
+//! by (distance, index) would give them, so a query equidistant from many distinct places (a
+//! ring of pickups around one delivery) must look at all of them: O(m) for that query.
 
 use crate::problem::{distance, Point};
 use rstar::primitives::GeomWithData;
@@ -82,15 +83,20 @@ impl<'a> Sites<'a> {
 /// (ties to the lower index).
 pub(crate) fn nearest(points: &[Point], queries: &[Point], k: usize) -> Vec<Vec<usize>> {
     let sites = Sites::new(points);
+    // Queries at one place share one search for k + 1 (each then leaves itself out): many
+    // deliveries at one hub, each equidistant from a ring of pickups, cost one O(m) search.
+    let mut by_place: Vec<usize> = (0..queries.len()).collect();
+    let place = |a: usize, b: usize| queries[a][0].total_cmp(&queries[b][0]).then(queries[a][1].total_cmp(&queries[b][1]));
+    by_place.sort_by(|&a, &b| place(a, b).then(a.cmp(&b)));
+    let mut out = vec![Vec::new(); queries.len()];
     let mut found = Vec::new();
-    queries
-        .iter()
-        .enumerate()
-        .map(|(i, &q)| {
-            sites.nearest_into(q, i, k, &mut found);
-            found.iter().map(|e| e.1).collect()
-        })
-        .collect()
+    for (at, &i) in by_place.iter().enumerate() {
+        if at == 0 || place(by_place[at - 1], i).is_ne() {
+            sites.nearest_into(queries[i], usize::MAX, k.saturating_add(1), &mut found);
+        }
+        out[i] = found.iter().map(|e| e.1).filter(|&j| j != i).take(k).collect();
+    }
+    out
 }
 
 #[cfg(test)]

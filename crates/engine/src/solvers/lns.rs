@@ -272,7 +272,8 @@ impl<'p> Chain<'p> {
     /// when this epoch began. Returns the iterations done.
     fn run(&mut self, budget: u64, base: u64, shared: &Shared, mut reporter: Option<&mut Reporter<'_, '_>>) -> u64 {
         // Finite even for a huge J: an infinite start made the schedule NaN, which refused every move.
-        let finite = |t: f64| t.min(f64::MAX / 4.0);
+        // Positive, too: a tiny temperature times a tiny unit underflowed to 0, and 0 / 0 is NaN.
+        let finite = |t: f64| t.clamp(f64::MIN_POSITIVE, f64::MAX / 4.0);
         let (t0, t1) = (finite(self.params.start_temperature * self.scale), finite(self.params.end_temperature * self.scale));
         let mut fraction = 0.0;
         let mut unreported = 0;
@@ -1260,8 +1261,9 @@ pub fn solve(
         }
     }
     let (solution, cost, _) = chains.swap_remove(winner).best;
-    // As for every solver: early means before the run's own budget, whatever ended it (a time
-    // or iteration limit, or the observer).
+    // Early means before the run's own budget (what it does without limits, `budget(m)`),
+    // whatever ended it: a time or iteration limit, or the observer. (A time-limited run that
+    // gets past that budget is not early.)
     let finished_budget = done >= params.budget(m);
     if let Some(Reporter { observer, .. }) = reporter.as_mut() {
         let j = cost.scalar(mu);
@@ -1326,7 +1328,7 @@ mod tests {
 
     #[test]
     fn a_construction_stopped_anywhere_still_returns_a_whole_valid_plan() {
-        // Stopped while the starts are first computed (8 asks there), or later while missions
+        // Stopped while the starts are first computed (7 asks there), or later while missions
         // are scheduled: the rest are flown by the drones free first.
         let p = instance(5, 2000, 8);
         let whole = earliest_start_plan(&p, &mut || true);
