@@ -288,3 +288,18 @@ def test_a_huge_number_in_a_message_is_short():
         solve(p, "lns", time_limit=10**400)
     with pytest.raises(UvrpError, match=r"workers': must be at most 256, got 9.22337e\+18$"):
         solve(p, "exact", params={"workers": 2**63})
+
+
+def test_an_integer_too_long_to_print_is_named_not_printed():
+    # Beyond 4,300 digits Python refuses to turn an integer into text: the message itself
+    # raised ValueError. Every message now writes values through `limits.shown`.
+    from uvrp import Mission, Solution
+    from uvrp.relaxation import routes_bound
+
+    p = generate(drones=2, missions=3, seed=45)
+    huge = 10**5000
+    for attempt in (lambda: solve(p, mu=huge), lambda: generate(drones=huge, missions=3, seed=0),
+                    lambda: Mission((0.0, 0.0), (1.0, 1.0), huge), lambda: routes_bound(p, 0.2, huge, 0.0),
+                    lambda: Solution((0, 1, huge), ((0,), (0,), (0,))).check(p)):
+        with pytest.raises(UvrpError, match="an integer of about 5,001 digits"):
+            attempt()

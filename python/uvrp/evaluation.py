@@ -10,13 +10,14 @@ import numpy as np
 from . import _engine
 from .errors import SolutionError, UvrpError
 from .model import Problem, Solution, check_problem, check_solution
+from .limits import shown
 
 DEFAULT_MU = 0.2
 
 
 def check_mu(mu: float) -> float:
     if isinstance(mu, (bool, np.bool_)) or not isinstance(mu, numbers.Real) or not 0.0 <= mu <= 1.0:
-        raise UvrpError(f"mu: must be a number in [0, 1], got {mu!r:.60}")
+        raise UvrpError(f"mu: must be a number in [0, 1], got {shown(mu)}")
     return float(mu) + 0.0  # -0.0 becomes 0.0
 
 

@@ -6,7 +6,7 @@ from __future__ import annotations
 import numpy as np
 
 from .errors import UvrpError
-from .limits import MAX_SEED
+from .limits import MAX_SEED, shown
 from .model import Drone, Mission, Problem
 
 PRESETS = ("paper",)
@@ -71,7 +71,7 @@ def generate(preset: str = "paper", drones: int = 4, missions: int = 60, seed: i
 def check_int(name: str, value: object, lo: int, hi: int) -> int:
     """`value` as an int in [lo, hi] (not a bool, not a float), or a `UvrpError` naming it."""
     if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or not lo <= value <= hi:
-        raise UvrpError(f"{name}: must be an integer in [{lo}, {hi}], got {value!r:.60}")
+        raise UvrpError(f"{name}: must be an integer in [{lo}, {hi}], got {shown(value)}")
     return int(value)
 
 

@@ -15,6 +15,7 @@ from typing import Any
 
 from . import _engine
 from .errors import ProblemError, SolutionError
+from .limits import shown
 
 Point = tuple[float, float]
 
@@ -66,27 +67,27 @@ def _frozen(extra: Mapping[str, Any] | None, fields: frozenset[str], where: str 
 def _float(value: Any, where: str) -> float:
     """`float(value)` for a real number (not a bool or a string), else `ProblemError`."""
     if isinstance(value, bool) or not isinstance(value, (int, float)) and not hasattr(value, "__float__"):
-        raise ProblemError(f"{where}: must be a number, got {value!r:.60}")
+        raise ProblemError(f"{where}: must be a number, got {shown(value)}")
     try:
         return float(value)
     except (TypeError, ValueError, OverflowError):
-        raise ProblemError(f"{where}: must be a number that fits a float, got {value!r:.60}") from None
+        raise ProblemError(f"{where}: must be a number that fits a float, got {shown(value)}") from None
 
 
 def _point(value: Sequence[float], where: str) -> Point:
     try:
         x, y = value
     except (TypeError, ValueError):
-        raise ProblemError(f"{where}: must be a pair (x, y) of numbers, got {value!r:.60}") from None
+        raise ProblemError(f"{where}: must be a pair (x, y) of numbers, got {shown(value)}") from None
     return (_float(x, f"{where}[0]"), _float(y, f"{where}[1]"))
 
 
 def _index(value: Any, where: str) -> int:
     if isinstance(value, bool) or not hasattr(value, "__index__"):
-        raise SolutionError(f"{where}: must be an integer index, got {value!r:.60}")
+        raise SolutionError(f"{where}: must be an integer index, got {shown(value)}")
     index = int(value)
     if not 0 <= index < 2**32:  # what the engine's indices hold; a real index is far smaller
-        raise SolutionError(f"{where}: must be an index from 0 to 2^32 - 1, got {str(index):.60}")
+        raise SolutionError(f"{where}: must be an index from 0 to 2^32 - 1, got {shown(index)}")
     return index
 
 

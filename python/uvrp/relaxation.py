@@ -37,7 +37,7 @@ from .cpsat import FLOAT_SLACK, Geometry, Scales, add_objective, add_route, new_
 from .callbacks import check_callback, says_stop
 from .errors import UvrpError
 from .evaluation import check_mu
-from .limits import check_seconds, finite
+from .limits import check_seconds, finite, shown
 from .model import Problem, check_problem
 
 MAX_LITERALS = 600
@@ -83,7 +83,7 @@ def routes_bound(problem: Problem, mu: float, distance: float, time_bound: float
     mu = check_mu(mu)
     for name, value in (("distance", distance), ("time_bound", time_bound)):
         if finite(value) is None or value < 0.0:
-            raise UvrpError(f"{name}: must be a finite number at least 0, got {value!r:.60}")
+            raise UvrpError(f"{name}: must be a finite number at least 0, got {shown(value)}")
     if time_limit is not None:
         time_limit = check_seconds("time_limit", time_limit)
     check_callback(proceed, "proceed")

@@ -18,6 +18,7 @@ from typing import Any, TypeVar
 from ..errors import UvrpError
 from . import checks
 from .runners import Outcome, run_all
+from ..limits import shown
 
 T = TypeVar("T")
 R = TypeVar("R")
@@ -118,5 +119,5 @@ def runner_for(workers: int | None, scheduler: str | None, cluster: str | None) 
     if cluster == "local":
         return DaskRunner(local_workers=workers)
     if cluster is not None:
-        raise UvrpError(f"--cluster: only 'local' is known, got {cluster!r:.40}")
+        raise UvrpError(f"--cluster: only 'local' is known, got {shown(cluster)}")
     return ProcessRunner(workers)

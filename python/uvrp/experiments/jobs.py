@@ -21,6 +21,7 @@ from .. import interrupts
 from ..errors import UvrpError
 from ..io import read_text, writable_target, write_text
 from .runners import Runner
+from ..limits import shown
 
 JOURNAL_FORMAT = "uvrp-jobs/2"
 """2: every job line carries a check of its content, so a line edited or damaged by hand is
@@ -133,7 +134,7 @@ def _check(record: dict[str, Any]) -> str:
 
 def _difference(a: dict[str, Any], b: dict[str, Any]) -> str:
     keys = sorted(set(a) | set(b))
-    diff = [f"{k}: {a.get(k)!r:.40} there, {b.get(k)!r:.40} now" for k in keys if a.get(k) != b.get(k)]
+    diff = [f"{k}: {shown(a.get(k))} there, {shown(b.get(k))} now" for k in keys if a.get(k) != b.get(k)]
     return "; ".join(diff[:3]) or "another experiment"
 
 

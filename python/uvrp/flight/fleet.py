@@ -107,7 +107,7 @@ def fleet_from_dict(data: object, problem: Problem, where: str = "fleet") -> Fle
 
 def _robot(name: object, entry: object, where: str) -> Robot | None:
     if not isinstance(name, (str, int)) or not str(name).isprintable() or len(str(name)) > 100:
-        raise UvrpError(f"{where}: robots: a robot's name must be printable text, got {str(name)!r:.60}")
+        raise UvrpError(f"{where}: robots: a robot's name must be printable text, got {shown(str(name))}")
     field = f"{where}: robots.{name}"
     if not isinstance(entry, dict):
         raise UvrpError(f"{field}: must be a mapping with uri and initial_position")

@@ -8,6 +8,7 @@ from ..coordination.agent import AgentConfig
 from ..coordination.safety import Airspace
 from ..errors import UvrpError
 from . import crazyflie
+from ..limits import shown
 
 #: The margin for each kind of dynamics: the single integrator tracks exactly (a centimetre for
 #: rounding); the quadrotor's covers twice its worst tracking error (see `SETTLE_S` and
@@ -78,16 +79,16 @@ class SimConfig:
                   "watchdog_s": (1.0, 3600.0), "log_rate_hz": (0.1, 1000.0), "max_time_s": (0.0, MAX_SIM_TIME_S),
                   "settle_s": (0.0, 60.0)}
         if not isinstance(self.dynamics, str) or self.dynamics not in MARGIN_M:
-            raise UvrpError(f"SimConfig.dynamics: must be one of {', '.join(MARGIN_M)}, got {self.dynamics!r:.40}")
+            raise UvrpError(f"SimConfig.dynamics: must be one of {', '.join(MARGIN_M)}, got {shown(self.dynamics)}")
         for name, (lo, hi) in ranges.items():
             value = getattr(self, name)
             if value is None and name in ("max_time_s", "margin_m", "altitude_m", "settle_s"):
                 continue
             if isinstance(value, bool) or not isinstance(value, (int, float)) or not lo <= value <= hi:
-                raise UvrpError(f"SimConfig.{name}: must be a number in [{lo:g}, {hi:g}], got {value!r:.40}")
+                raise UvrpError(f"SimConfig.{name}: must be a number in [{lo:g}, {hi:g}], got {shown(value)}")
         for name in ("gui", "interaction"):
             if not isinstance(getattr(self, name), bool):
-                raise UvrpError(f"SimConfig.{name}: must be true or false, got {getattr(self, name)!r:.40}")
+                raise UvrpError(f"SimConfig.{name}: must be true or false, got {shown(getattr(self, name))}")
         self.airspace()  # the levels must fit
 
     @property
