@@ -55,11 +55,12 @@ def variant(text: str) -> tuple[str, dict]:
     name, eq, changes = text.partition("=")
     if not name or not eq:
         raise argparse.ArgumentTypeError(f"expected NAME=JSON, got {text!r}")
+    sim = argtypes.json_object(changes)
     try:
-        sim_vs_predicted.sim_changes(argtypes.json_object(changes))
+        sim_vs_predicted.sim_changes(sim)
     except UvrpError as e:
         raise argparse.ArgumentTypeError(f"{name}: {e}") from None
-    return name, argtypes.json_object(changes)
+    return name, sim
 
 
 if __name__ == "__main__":

@@ -1410,7 +1410,7 @@ mod tests {
 
     /// Predecessors: for each pickup, the nearest deliveries of other missions, as by sorting.
     #[test]
-    fn nearest_deliveries_to_each_pickup_are_found_on_the_grid() {
+    fn nearest_deliveries_to_each_pickup_are_those_a_sort_gives() {
         for (n, m, seed) in [(2, 1, 21), (3, 2, 22), (3, 60, 23), (4, 400, 24)] {
             let p = instance(n, m, seed);
             let (x, y) = (p.pickups(), p.deliveries());
