@@ -1,9 +1,13 @@
 import json
 
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from uvrp import ProblemError, SolutionError, generate
 from uvrp.io import (
+    JSON_LINE,
+    json_text,
     problem_from_dict,
     problem_to_dict,
     read_problem,
@@ -85,3 +89,41 @@ def test_a_failed_write_leaves_the_old_file(tmp_path):
         write_json(path, {"x": float("nan")})
     assert path.read_text() == "precious"
     assert list(tmp_path.iterdir()) == [path]
+
+
+json_values = st.recursive(
+    st.none() | st.booleans() | st.integers() | st.floats(allow_nan=False, allow_infinity=False) | st.text(max_size=30),
+    lambda inner: st.lists(inner, max_size=12) | st.dictionaries(st.text(max_size=12), inner, max_size=8),
+    max_leaves=60,
+)
+
+
+@settings(max_examples=200, deadline=None)
+@given(json_values)
+def test_json_text_reads_back_as_what_was_written(value):
+    text = json_text(value)
+    assert json.loads(text) == value
+    one_line = len(json.dumps(value)) <= JSON_LINE or not isinstance(value, (dict, list)) or not value
+    wide_scalars = isinstance(value, list) and not any(isinstance(x, (dict, list)) for x in value)
+    assert text.count("\n") == 1 if one_line or wide_scalars else text.count("\n") > len(value)
+
+
+def test_json_text_refuses_nan_and_keeps_keys_json_would_convert():
+    with pytest.raises(ValueError):
+        json_text({"a": [float("nan")] * 50})
+    wide = {1: "x" * 200, None: "y"}
+    assert json.loads(json_text(wide)) == {"1": "x" * 200, "null": "y"}
+
+
+def test_a_solution_file_has_its_order_on_one_line_and_one_group_per_line(tmp_path):
+    p = generate(drones=3, missions=40, seed=3)
+    s = Solution(order=tuple(range(40)), drones=tuple((i % 3,) * 1 if m.weight <= 1 else tuple(range(int(m.weight)))
+                                                     for i, m in enumerate(p.missions)))
+    write_solution(tmp_path / "s.json", s)
+    lines = (tmp_path / "s.json").read_text().splitlines()
+    assert [line for line in lines if line.startswith('  "order": [0, 1, 2,')]
+    assert sum(line.strip().startswith("[") for line in lines) == 40  # a line per mission's group
+    assert read_solution(tmp_path / "s.json", p) == s
+    write_problem(tmp_path / "p.json", p)
+    missions = [line for line in (tmp_path / "p.json").read_text().splitlines() if '"pickup"' in line]
+    assert len(missions) == 40

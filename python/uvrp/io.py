@@ -232,13 +232,42 @@ def write_text(path: str | os.PathLike[str], text: str) -> Path:
     return write_bytes(path, text.encode("utf-8"))
 
 
+#: Widest value `json_text` writes on one line (unless it is a list of numbers or strings).
+JSON_LINE = 100
+
+
+def json_text(data: Any) -> str:
+    """`data` as strict JSON (no NaN or Infinity: `ValueError`), laid out for reading: a value
+    whose compact form fits `JSON_LINE` characters stays on one line, a wider object or list of
+    objects and lists puts each member on a line of its own, and a list of numbers or strings
+    stays on one line however long (a plan's order is one line, each mission one line, where
+    `indent=` would write each number on a line of its own)."""
+    return _laid_out(data, json.dumps(data, allow_nan=False), "") + "\n"
+
+
+def _laid_out(value: Any, compact: str, pad: str) -> str:
+    if len(compact) <= JSON_LINE or not value or not isinstance(value, (dict, list)):
+        return compact
+    if isinstance(value, list) and not any(isinstance(item, (dict, list)) for item in value):
+        return compact
+    if isinstance(value, dict) and not all(isinstance(key, str) for key in value):
+        return compact  # json writes other keys (1, None) as strings; keep that to it
+    inner = pad + "  "
+    if isinstance(value, dict):
+        lines = [f"{inner}{json.dumps(key)}: {_laid_out(item, json.dumps(item), inner)}" for key, item in value.items()]
+        return "{\n" + ",\n".join(lines) + "\n" + pad + "}"
+    lines = [inner + _laid_out(item, json.dumps(item), inner) for item in value]
+    return "[\n" + ",\n".join(lines) + "\n" + pad + "]"
+
+
 def write_json(path: str | os.PathLike[str], data: Any) -> Path:
-    """Strict JSON: a value JSON cannot hold (NaN, an object) is refused before anything is written."""
+    """Strict JSON (`json_text`): a value JSON cannot hold (NaN, an object) is refused before
+    anything is written."""
     try:
-        text = json.dumps(data, indent=2, allow_nan=False)
+        text = json_text(data)
     except (TypeError, ValueError, RecursionError) as e:
         raise UvrpError(f"{path}: cannot be written as JSON ({e})") from None
-    return write_text(path, text + "\n")
+    return write_text(path, text)
 
 
 def _number(value: Any, where: str, err: type[UvrpError]) -> float:

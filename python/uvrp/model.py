@@ -44,11 +44,14 @@ def _known(item: Any, changes: Mapping[str, Any], error: type[Exception]) -> Non
             raise error(f"replace: no field {name!r} (fields: {', '.join(fields)})")
 
 
+_NO_EXTRA: Mapping[str, Any] = MappingProxyType({})
+
+
 def _frozen(extra: Mapping[str, Any] | None, fields: frozenset[str], where: str = "extra") -> Mapping[str, Any]:
     """Extra keys, which must be what a JSON file can hold (they are written back) and must not
     be one of the object's own `fields` (written back, they would replace them)."""
-    if extra is None:
-        extra = {}
+    if extra is None or isinstance(extra, Mapping) and len(extra) == 0:
+        return _NO_EXTRA  # shared: most missions have none, and json.dumps costs more than the rest
     if not isinstance(extra, Mapping):
         raise ProblemError(f"{where}: must be a mapping of extra keys, got {type(extra).__name__}")
     for key in extra:

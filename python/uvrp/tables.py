@@ -9,13 +9,12 @@ from __future__ import annotations
 
 import csv
 import io
-import json
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from .io import check_writable, write_bytes
+from .io import check_writable, json_text, write_bytes
 from .stats import mean_ci
 
 METRICS = ("time", "distance", "cost")
@@ -40,11 +39,6 @@ TABLE2_PAPER: dict[tuple[int, int], dict[str, dict[str, tuple[float, float]]]] =
 }
 
 PARETO_PAPER_RUNS = 800
-
-
-def json_text(data: Any) -> str:
-    """The text `uvrp.io.write_json` writes (strict JSON: no NaN or Infinity)."""
-    return json.dumps(data, indent=2, allow_nan=False) + "\n"
 
 
 def write_files(directory: str | Path, files: Mapping[str, bytes | str]) -> list[Path]:

@@ -20,9 +20,10 @@ from typing import Any
 
 from ..errors import UvrpError
 from ..generate import generate
+from ..io import json_text
 from ..solve import solve
 from ..stats import mean_ci
-from ..tables import json_text, write_files
+from ..tables import write_files
 from . import checks
 from .jobs import Journal, run_jobs
 from .runners import Runner, default_runner
