@@ -6,6 +6,7 @@ from hypothesis import strategies as st
 
 import reference
 from uvrp import Drone, Mission, Problem, Solution, SolutionError, evaluate, generate
+from uvrp.evaluation import objective
 
 
 def test_group_waits_for_its_late_member(line_pair):
@@ -75,8 +76,23 @@ def test_mu_weights_the_two_objectives(line_pair):
 def test_invalid_solutions_name_the_mission(solution, message):
     p = Problem(drones=(Drone((0, 0)), Drone((1, 1))),
                 missions=(Mission((0, 1), (0, 2), 1), Mission((1, 0), (2, 0), 1)))
+    for check in (evaluate, objective):
+        with pytest.raises(SolutionError, match=message):
+            check(p, solution)
+
+
+@pytest.mark.parametrize(
+    "order, drones, message",
+    [
+        ([0, 1, -1], [[0], [1]], r"order\[2\]: must be an index"),
+        ([0, 1], [[0], [1, True]], r"drones\[1\]\[1\]: must be an integer index"),
+        ([0, 1], [[0], [0, 2**40]], r"drones\[1\]\[1\]: must be an index from 0"),
+        ([0, 1], [[0], None], "must be a list of indices"),
+    ],
+)
+def test_a_bad_index_is_named_where_it_is(order, drones, message):
     with pytest.raises(SolutionError, match=message):
-        evaluate(p, solution)
+        Solution(order, drones)
 
 
 @st.composite
@@ -100,6 +116,7 @@ def test_engine_matches_the_pure_python_reference(case, mu):
     problem, solution = case
     ev = evaluate(problem, solution, mu)
     d, t = reference.evaluate(problem, solution)
+    assert objective(problem, solution, mu) == ev.objective
     assert ev.objective.distance == pytest.approx(d, rel=1e-12, abs=1e-9)
     assert ev.objective.time == pytest.approx(t, rel=1e-12, abs=1e-9)
     assert sum(r.distance_m for r in ev.drones) == pytest.approx(d, rel=1e-12, abs=1e-9)

@@ -21,9 +21,12 @@ from .result import Progress, ProgressCallback
 
 ENGINE_SOLVERS = ("random", "saga", "lns")
 
-# Seconds the checks and the exact evaluation of a plan take after the search, per drone slot
-# and in all (measured: 0.03 s for 10,000 missions, 20,000 slots), with a margin.
-FINISH_S_PER_SLOT = 4e-6
+# Seconds reading the plan back, its check and its evaluation take after the search, per
+# mission, per drone slot and in all (measured on two busy cores: 0.62-0.76 s for 200,000
+# one-drone missions, 0.82 s for 200,000 missions of 400,000 slots, 0.02-0.03 s for 10,000
+# missions of 20,000 slots), with a margin.
+FINISH_S_PER_MISSION = 4e-6
+FINISH_S_PER_SLOT = 5e-7
 FINISH_S = 0.02
 
 
@@ -74,7 +77,7 @@ class Clock:
 
 def finishing_time(problem: Problem) -> float:
     """Seconds to keep for checking and evaluating the plan once the search ends."""
-    return FINISH_S + FINISH_S_PER_SLOT * sum(problem.required)
+    return FINISH_S + FINISH_S_PER_MISSION * problem.num_missions + FINISH_S_PER_SLOT * sum(problem.required)
 
 
 def check_engine_params(solver: str, given: dict[str, Any]) -> dict[str, Any]:

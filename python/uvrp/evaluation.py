@@ -3,7 +3,9 @@
 from __future__ import annotations
 
 import numbers
+from collections.abc import Callable
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
@@ -78,13 +80,8 @@ class Evaluation:
 
 def evaluate(problem: Problem, solution: Solution, mu: float = DEFAULT_MU) -> Evaluation:
     """Objective values and per-drone / per-mission detail; raises `SolutionError` if invalid."""
-    check_problem(problem)
-    check_solution(solution)
-    mu = check_mu(mu)
-    try:
-        raw = _engine.evaluate_solution(problem.engine, list(solution.order), [list(g) for g in solution.drones])
-    except (ValueError, OverflowError, TypeError) as e:
-        raise SolutionError(str(e)) from None
+    mu = _checked(problem, solution, mu)
+    raw = _in_engine(_engine.evaluate_solution, problem, solution)
     drones = tuple(
         DroneReport(*values)
         for values in zip(raw["drone_distance"], raw["drone_waiting"], raw["drone_finish"], raw["drone_missions"])
@@ -93,3 +90,24 @@ def evaluate(problem: Problem, solution: Solution, mu: float = DEFAULT_MU) -> Ev
         MissionReport(s, e, tuple(a)) for s, e, a in zip(raw["mission_start"], raw["mission_end"], raw["arrival"])
     )
     return Evaluation(Objective(raw["distance"], raw["time"], mu), drones, missions)
+
+
+def objective(problem: Problem, solution: Solution, mu: float = DEFAULT_MU) -> Objective:
+    """`evaluate(problem, solution, mu).objective`, without the detail (a plan of 200,000
+    missions spent most of its evaluation building that); raises `SolutionError` if invalid."""
+    mu = _checked(problem, solution, mu)
+    distance, time = _in_engine(_engine.evaluate_objective, problem, solution)
+    return Objective(distance, time, mu)
+
+
+def _checked(problem: Problem, solution: Solution, mu: float) -> float:
+    check_problem(problem)
+    check_solution(solution)
+    return check_mu(mu)
+
+
+def _in_engine(function: Callable[..., Any], problem: Problem, solution: Solution) -> Any:
+    try:
+        return function(problem.engine, list(solution.order), [list(g) for g in solution.drones])
+    except (ValueError, OverflowError, TypeError) as e:
+        raise SolutionError(str(e)) from None

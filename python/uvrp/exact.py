@@ -54,7 +54,7 @@ from .engine_solvers import Clock, EngineRun, check_count, check_seconds, finish
 from .limits import shown
 from .callbacks import says_stop
 from .errors import UvrpError
-from .evaluation import evaluate
+from .evaluation import evaluate, objective as objective_of
 from .model import Problem, Solution
 from .result import OPTIMALITY_TOLERANCE, Progress, ProgressCallback, Result, proves_optimal
 
@@ -172,7 +172,7 @@ def _any_plan(problem: Problem, mu: float, seed: int, clock: Clock) -> Solution:
 def _result(problem, mu, seed, params, plans, bound: LowerBound, search: _Search, clock: Clock) -> Result:
     """The cheaper plan by the exact evaluation (CP-SAT's rounding can prefer one that is not
     better), with the better bound, and "optimal" only if that bound proves it."""
-    scored = [(evaluate(problem, s, mu).objective, s) for s in plans]
+    scored = [(objective_of(problem, s, mu), s) for s in plans]
     objective, solution = min(scored, key=lambda pair: pair[0].cost)
     if search.bound is not None:
         bound = bound.with_proven(search.bound)
@@ -231,7 +231,7 @@ def _run_cp_sat(problem, mu, seed, params, bound: LowerBound, warm: EngineRun | 
     and checking its plan take, and `reserve` s kept for the relaxation) and reads its plan and
     bound back."""
     hint = warm.solution if warm is not None else None
-    best = evaluate(problem, hint, mu).objective.cost if hint is not None else math.inf
+    best = objective_of(problem, hint, mu).cost if hint is not None else math.inf
     built = _Model.build(problem, mu, bound, hint, lambda: ticker.go_on(0, best))
     if built is None:
         return _NOT_RUN

@@ -85,13 +85,27 @@ def _point(value: Sequence[float], where: str) -> Point:
     return (_float(x, f"{where}[0]"), _float(y, f"{where}[1]"))
 
 
+#: Indices are below this: what the engine's indices hold (a real index is far smaller).
+INDEX_LIMIT = 2**32
+
+
 def _index(value: Any, where: str) -> int:
     if isinstance(value, bool) or not hasattr(value, "__index__"):
         raise SolutionError(f"{where}: must be an integer index, got {shown(value)}")
     index = int(value)
-    if not 0 <= index < 2**32:  # what the engine's indices hold; a real index is far smaller
+    if not 0 <= index < INDEX_LIMIT:
         raise SolutionError(f"{where}: must be an index from 0 to 2^32 - 1, got {shown(index)}")
     return index
+
+
+def _indices(values: Any, *where: Any) -> tuple[int, ...]:
+    """`values` as a tuple of indices; the message, naming the first bad one (`where[0][1]...`),
+    is only written for a bad one (writing one for each took longer than the plan's check)."""
+    out = tuple(values)
+    if all(type(i) is int and 0 <= i < INDEX_LIMIT for i in out):
+        return out
+    label = where[0] + "".join(f"[{w}]" for w in where[1:])
+    return tuple(_index(i, f"{label}[{j}]") for j, i in enumerate(out))
 
 
 @dataclass(frozen=True)
@@ -198,8 +212,8 @@ class Solution:
 
     def __post_init__(self) -> None:
         try:
-            order = tuple(_index(i, f"order[{j}]") for j, i in enumerate(self.order))
-            drones = tuple(tuple(_index(k, f"drones[{i}][{j}]") for j, k in enumerate(g)) for i, g in enumerate(self.drones))
+            order = _indices(self.order, "order")
+            drones = tuple(_indices(g, "drones", i) for i, g in enumerate(self.drones))
         except TypeError:
             raise SolutionError("order and drones: must be a list of indices and a list of lists of indices") from None
         object.__setattr__(self, "order", order)

@@ -20,7 +20,7 @@ from .engine_solvers import (
 )
 from .callbacks import check_callback, says_stop
 from .errors import UvrpError
-from .evaluation import DEFAULT_MU, check_mu, evaluate
+from .evaluation import DEFAULT_MU, check_mu, objective as objective_of
 from .exact import DEFAULT_PARAMS as EXACT_DEFAULTS, solve_exact
 from .model import Problem, check_problem
 from .result import Progress, ProgressCallback, Result, proves_optimal
@@ -97,7 +97,7 @@ def _solve_with_engine(
     bound_time = clock.remaining(keep=finish)
     if run.stopped_by_callback:
         bound_time = min(bound_time if bound_time is not None else BOUND_AFTER_STOP_S, BOUND_AFTER_STOP_S)
-    objective = evaluate(problem, run.solution, mu).objective
+    objective = objective_of(problem, run.solution, mu)
     bound = lower_bound(problem, mu, time_limit=bound_time, proceed=_still_wanted(progress, run, objective, clock))
     return Result(
         solver=solver,

@@ -56,7 +56,14 @@ impl<'a> Budget<'a> {
     /// Pays for `entries` reads; false once the budget is spent.
     fn spend(&mut self, entries: u64) -> bool {
         self.work = self.work.saturating_sub(entries);
-        if self.stopped || self.work == 0 {
+        self.work > 0 && self.in_time()
+    }
+
+    /// Whether the deadline is still ahead and no stop was asked for. The work count is the
+    /// assignment's alone: the bounds' other parts, linear in the instance, always run in full
+    /// without a deadline, so that bound stays the same for the same work.
+    pub fn in_time(&mut self) -> bool {
+        if self.stopped {
             return false;
         }
         let now = Instant::now();

@@ -52,8 +52,8 @@ pub fn lower_bounds_with(p: &Problem, budget: &mut Budget) -> Bounds {
     if m == 0 {
         return Bounds { distance: 0.0, time: 0.0 };
     }
-    let (empty, _) = empty_legs_bound(p, budget);
-    let distance_lb = p.total_loaded() + empty;
+    // The parts linear in the instance come first: with a deadline, the assignment, which
+    // could use any amount of time, gets what they leave.
     let v = p.speed();
     let service = p.service_time();
     let x = p.pickups();
@@ -65,11 +65,10 @@ pub fn lower_bounds_with(p: &Problem, budget: &mut Budget) -> Bounds {
     // n = 10,000, m = 200,000.)
     let depot_sites = Sites::new(depots);
     let kth_nearest = |from: [f64; 2], c: usize| depot_sites.kth_distance(from, c) / v;
-    let earliest: Vec<f64> = (0..m).map(|i| kth_nearest(x[i], p.required(i))).collect();
-    let home: Vec<f64> = (0..m).map(|i| kth_nearest(y[i], p.required(i))).collect();
+    let earliest = each_in_time(m, budget, |i| kth_nearest(x[i], p.required(i)));
+    let home = each_in_time(m, budget, |i| kth_nearest(y[i], p.required(i)));
     let busy = |i: usize| service + p.carry_time(i);
     let single = (0..m).map(|i| earliest[i] + busy(i) + home[i]).fold(0.0, f64::max);
-    let work = (distance_lb / v + service * p.group_slots() as f64) / n as f64;
 
     let heavy: Vec<usize> = (0..m).filter(|&i| 2 * p.required(i) > n).collect();
     let halves: Vec<usize> = (0..m).filter(|&i| 2 * p.required(i) == n).collect();
@@ -77,13 +76,17 @@ pub fn lower_bounds_with(p: &Problem, budget: &mut Budget) -> Bounds {
     if !heavy.is_empty() {
         // The nearest other heavy delivery to each heavy pickup (all pairs took O(heavy^2)).
         let (heavy_x, heavy_y): (Vec<_>, Vec<_>) = heavy.iter().map(|&i| (x[i], y[i])).unzip();
-        let heavy_sites = Sites::new(&heavy_y);
-        let mut found = Vec::new();
-        for (at, &i) in heavy.iter().enumerate() {
-            heavy_sites.nearest_into(heavy_x[at], at, 1, &mut found);
-            let from_heavy = found.first().map_or(f64::INFINITY, |&(d, _)| d / v);
-            chain += busy(i) + earliest[i].min(from_heavy);
+        let mut legs_in = vec![0.0; heavy.len()];
+        if budget.in_time() {
+            let heavy_sites = Sites::new(&heavy_y);
+            let mut found = Vec::new();
+            legs_in = each_in_time(heavy.len(), budget, |at| {
+                heavy_sites.nearest_into(heavy_x[at], at, 1, &mut found);
+                let from_heavy = found.first().map_or(f64::INFINITY, |&(d, _)| d / v);
+                earliest[heavy[at]].min(from_heavy)
+            });
         }
+        chain = heavy.iter().zip(&legs_in).map(|(&i, leg)| busy(i) + leg).sum::<f64>();
         chain += heavy.iter().map(|&i| home[i]).fold(f64::INFINITY, f64::min);
     }
     let mut packing = 0.0;
@@ -93,7 +96,26 @@ pub fn lower_bounds_with(p: &Problem, budget: &mut Budget) -> Bounds {
         let half: f64 = halves.iter().map(|&i| busy(i) / 2.0).sum();
         packing = first + heavy.iter().map(|&i| busy(i)).sum::<f64>() + half + last;
     }
+    let (empty, _) = empty_legs_bound(p, budget);
+    let distance_lb = p.total_loaded() + empty;
+    let work = (distance_lb / v + service * p.group_slots() as f64) / n as f64;
     Bounds { distance: distance_lb, time: single.max(work).max(chain).max(packing) }
+}
+
+/// `f(i)` for every `i < count`, and 0 (below any flight's time) from wherever the deadline or
+/// a stop request cut it short: a bound found in time is kept, the rest stays valid.
+fn each_in_time(count: usize, budget: &mut Budget, mut f: impl FnMut(usize) -> f64) -> Vec<f64> {
+    const CHECK_EVERY: usize = 4096;
+    let mut out = vec![0.0; count];
+    for (block, slots) in out.chunks_mut(CHECK_EVERY).enumerate() {
+        if !budget.in_time() {
+            break;
+        }
+        for (k, slot) in slots.iter_mut().enumerate() {
+            *slot = f(block * CHECK_EVERY + k);
+        }
+    }
+    out
 }
 
 #[cfg(test)]
@@ -119,5 +141,34 @@ mod tests {
         let b = lower_bounds(&p);
         let home = (100.0f64 * 100.0 + 1.0).sqrt();
         assert!((b.time - (100.0 + 2.0 + home)).abs() < 1e-9, "{}", b.time);
+    }
+
+    /// A deadline already past, or a stop at the first question, cuts every part short
+    /// (the nearest depots, the heavy chain, the assignment) and still gives bounds no higher
+    /// than the full ones; the one-drone instance makes every mission heavy.
+    #[test]
+    fn bounds_cut_short_stay_below_the_full_ones() {
+        use rand::{Rng, SeedableRng};
+        for (n, m, seed) in [(1, 300, 1), (3, 200, 2), (20, 500, 3)] {
+            let mut rng = rand_pcg::Pcg64Mcg::seed_from_u64(seed);
+            let mut pt = || [rng.random_range(0.0..4.0), rng.random_range(0.0..4.0)];
+            let depots = (0..n).map(|_| pt()).collect();
+            let pickups = (0..m).map(|_| pt()).collect();
+            let deliveries = (0..m).map(|_| pt()).collect();
+            let weights = (0..m).map(|i| (1 + i % n.min(3)) as f64).collect();
+            let p = Problem::new(depots, pickups, deliveries, weights, 1.0, 0.5, 0.0, 0.0).unwrap();
+            let full = lower_bounds(&p);
+            let past = lower_bounds_within(&p, Some(Instant::now()));
+            let mut no = || false;
+            let stopped = lower_bounds_with(&p, &mut Budget::with_work(u64::MAX).asking(&mut no));
+            for cut in [past, stopped] {
+                assert!(cut.distance >= p.total_loaded() && cut.distance <= full.distance, "{n} {m}: {cut:?} {full:?}");
+                assert!(cut.time > 0.0 && cut.time <= full.time, "{n} {m}: {cut:?} {full:?}");
+            }
+            if n == 1 {
+                // The heavy chain was not followed to its end: it is what sets J_time here.
+                assert!(stopped.time < full.time, "{stopped:?} {full:?}");
+            }
+        }
     }
 }

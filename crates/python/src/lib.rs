@@ -59,6 +59,14 @@ fn check_solution(problem: &PyProblem, order: Vec<usize>, drones: Vec<Vec<usize>
     to_solution(&problem.inner, order, drones).map(|_| ())
 }
 
+/// `(J_dist, J_time)` of a solution, checked (see `uvrp.evaluation.objective`).
+#[pyfunction]
+fn evaluate_objective(problem: &PyProblem, order: Vec<usize>, drones: Vec<Vec<usize>>) -> PyResult<(f64, f64)> {
+    let p = &problem.inner;
+    let cost = evaluate(p, &to_solution(p, order, drones)?).cost;
+    Ok((cost.distance, cost.time))
+}
+
 /// Detailed evaluation as a dict of plain lists (see `uvrp.evaluation`).
 #[pyfunction]
 fn evaluate_solution<'py>(
@@ -301,6 +309,7 @@ fn _engine(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<PyProblem>()?;
     m.add_function(wrap_pyfunction!(check_solution, m)?)?;
     m.add_function(wrap_pyfunction!(evaluate_solution, m)?)?;
+    m.add_function(wrap_pyfunction!(evaluate_objective, m)?)?;
     m.add_function(wrap_pyfunction!(time_evaluations, m)?)?;
     m.add_function(wrap_pyfunction!(default_params, m)?)?;
     m.add_function(wrap_pyfunction!(solve, m)?)?;
