@@ -78,6 +78,26 @@ def test_refuses_to_overwrite_the_input(tmp_path, capsys):
     assert json.loads(p.read_text()) == PROBLEM
 
 
+@pytest.mark.parametrize("args", [
+    ["plot", "{p}", "{s}", "-o", ""],
+    ["experiment", "table2", "-k", "1", "--sizes", "2,3", "-o", ""],
+    ["experiment", "pareto", "-r", "1", "-o", ""],
+    ["solve", "{p}", "-o", ""],
+    ["solve", ""],
+    ["view", "{p}", "{s}", "-o", ""],
+    ["simulate", "{p}", "{s}", "--log", ""],
+])
+def test_an_empty_file_or_folder_name_is_refused(tmp_path, capsys, monkeypatch, args):
+    p = _write(tmp_path / "p.json", PROBLEM)
+    s = _write(tmp_path / "s.json", {"format": "uvrp-solution/1", "order": [0, 1], "drones": [[0, 1], [1]]})
+    monkeypatch.chdir(tmp_path)
+    with pytest.raises(SystemExit) as stop:  # argparse's own exit, at parsing
+        main([a.format(p=p, s=s) for a in args])
+    assert stop.value.code == 2
+    assert "an empty name" in capsys.readouterr().err
+    assert sorted(f.name for f in tmp_path.iterdir()) == ["p.json", "s.json"]
+
+
 def test_solver_params_from_the_command_line(tmp_path, capsys):
     p = _write(tmp_path / "p.json", PROBLEM)
     assert main(["solve", str(p), "--solver", "saga", "--param", "ga_iterations=3", "--param", "sa_iterations=2", "--json", "-q"]) == 0

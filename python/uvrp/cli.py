@@ -42,6 +42,13 @@ def _integer(lo: int, hi: int) -> Any:
     return parse
 
 
+def _path(text: str) -> Path:
+    """A file or folder name; an empty one is refused (as a Path it would be ".", this folder)."""
+    if not text:
+        raise argparse.ArgumentTypeError("an empty name; give a file or folder (. for this folder)")
+    return Path(text)
+
+
 def _real(lo: float, hi: float, unit: str = "") -> Any:
     def parse(text: str) -> float:
         try:
@@ -148,8 +155,6 @@ def _not_an_input(output: Path | None, *inputs: Path, option: str = "-o") -> Non
 def _output_folder(folder: Path, names: tuple[str, ...] = ()) -> None:
     """Checks before any work that `folder` can take the results (made if missing), and that
     none of the files `names` it will hold is in the way (a folder, a read-only file)."""
-    if str(folder) == "":
-        raise UvrpError("-o: an empty name; give a folder (. for this one)")
     if folder.exists() and not folder.is_dir():
         raise UvrpError(f"-o {folder}: exists and is not a folder")
     try:
@@ -398,7 +403,7 @@ def build_parser() -> argparse.ArgumentParser:
         q.add_argument("--cluster", choices=("local",), help="start a Dask LocalCluster (--workers processes)")
         q.add_argument("--resume", action="store_true",
                        help="skip the jobs already in OUTPUT/jobs.jsonl (refused if written with other settings)")
-        q.add_argument("-o", "--output", type=Path, default=Path(output))
+        q.add_argument("-o", "--output", type=_path, default=Path(output))
         common(q)
 
     g = sub.add_parser("generate", help="generate a random instance")
@@ -408,12 +413,12 @@ def build_parser() -> argparse.ArgumentParser:
     g.add_argument("--seed", type=SEED, default=0)
     g.add_argument("--min-depot-separation", type=_real(0.0, 8.0, " m"), default=0.0, metavar="M",
                    help="keep depots at least M metres apart (for simulation and flight)")
-    g.add_argument("-o", "--output", type=Path, help="problem file to write (default: print JSON)")
+    g.add_argument("-o", "--output", type=_path, help="problem file to write (default: print JSON)")
     common(g)
     g.set_defaults(func=cmd_generate)
 
     s = sub.add_parser("solve", help="solve a problem file")
-    s.add_argument("problem", type=Path)
+    s.add_argument("problem", type=_path)
     s.add_argument("--solver", choices=SOLVERS, default=DEFAULT_SOLVER)
     s.add_argument("--mu", type=MU, default=DEFAULT_MU, help="weight of J_dist in J (default 0.2)")
     s.add_argument("--seed", type=SEED, default=0)
@@ -422,14 +427,14 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--max-iterations", type=POSITIVE, metavar="N")
     s.add_argument("--param", type=_param, action="append", default=[], metavar="KEY=VALUE",
                    help="solver parameter, e.g. --param ga_iterations=100 (repeatable)")
-    s.add_argument("-o", "--output", type=Path, help="solution file to write")
+    s.add_argument("-o", "--output", type=_path, help="solution file to write")
     s.add_argument("--json", action="store_true", help="print the objective as JSON")
     common(s)
     s.set_defaults(func=cmd_solve)
 
     e = sub.add_parser("evaluate", help="evaluate a solution exactly")
-    e.add_argument("problem", type=Path)
-    e.add_argument("solution", type=Path)
+    e.add_argument("problem", type=_path)
+    e.add_argument("solution", type=_path)
     e.add_argument("--mu", type=MU, default=DEFAULT_MU)
     e.add_argument("--json", action="store_true")
     e.set_defaults(func=cmd_evaluate)
@@ -464,9 +469,9 @@ def build_parser() -> argparse.ArgumentParser:
     sv.set_defaults(func=cmd_sim_vs_predicted)
 
     sm = sub.add_parser("simulate", help="fly a plan in the PyBullet simulator (prioritised planning in space-time)")
-    sm.add_argument("problem", type=Path)
-    sm.add_argument("solution", type=Path)
-    sm.add_argument("--log", type=Path, help="JSON log to write (default: SOLUTION.simlog.json)")
+    sm.add_argument("problem", type=_path)
+    sm.add_argument("solution", type=_path)
+    sm.add_argument("--log", type=_path, help="JSON log to write (default: SOLUTION.simlog.json)")
     sm.add_argument("--latency-ms", type=_real(0.0, MAX_LATENCY_MS, " ms"), default=3.94,
                     help="message bus latency (default 3.94 ms)")
     sm.add_argument("--drop-rate", type=_real(0.0, 0.9), default=0.0,
@@ -480,29 +485,29 @@ def build_parser() -> argparse.ArgumentParser:
     sm.set_defaults(func=cmd_simulate)
 
     fl = sub.add_parser("fly", help="fly a plan on Crazyflies through cflib (or --dry-run: print every command)")
-    fl.add_argument("problem", type=Path)
-    fl.add_argument("solution", type=Path)
-    fl.add_argument("--fleet", type=Path, required=True,
+    fl.add_argument("problem", type=_path)
+    fl.add_argument("solution", type=_path)
+    fl.add_argument("--fleet", type=_path, required=True,
                     help="Crazyswarm2-style crazyflies.yaml: robots with uri and initial_position on their depots")
     fl.add_argument("--dry-run", action="store_true", help="no radio: print the command sequence of every drone")
-    fl.add_argument("--log", type=Path, help="JSON log to write (default: SOLUTION.flightlog.json)")
+    fl.add_argument("--log", type=_path, help="JSON log to write (default: SOLUTION.flightlog.json)")
     fl.add_argument("--seed", type=SEED, default=0)
     common(fl)
     fl.set_defaults(func=cmd_fly)
 
     pl = sub.add_parser("plot", help="draw a plan's routes and timeline")
-    pl.add_argument("problem", type=Path)
-    pl.add_argument("solution", type=Path)
-    pl.add_argument("-o", "--output", type=Path, default=Path("plots"), help="folder for routes.png, timeline.png")
+    pl.add_argument("problem", type=_path)
+    pl.add_argument("solution", type=_path)
+    pl.add_argument("-o", "--output", type=_path, default=Path("plots"), help="folder for routes.png, timeline.png")
     pl.set_defaults(func=cmd_plot)
 
     vw = sub.add_parser("view", help="write a self-contained HTML replay of a log, or of a plan's prediction")
-    vw.add_argument("inputs", type=Path, nargs="+", metavar="LOG.json | PROBLEM SOLUTION")
-    vw.add_argument("-o", "--output", type=Path, default=Path("replay.html"))
+    vw.add_argument("inputs", type=_path, nargs="+", metavar="LOG.json | PROBLEM SOLUTION")
+    vw.add_argument("-o", "--output", type=_path, default=Path("replay.html"))
     vw.set_defaults(func=cmd_view)
 
     d = sub.add_parser("demo", help="generate, solve and compare on the embedded default")
-    d.add_argument("-o", "--output", type=Path, default=Path("uvrp-demo"))
+    d.add_argument("-o", "--output", type=_path, default=Path("uvrp-demo"))
     d.add_argument("--seed", type=SEED, default=0)
     common(d)
     d.set_defaults(func=cmd_demo)
