@@ -1,5 +1,7 @@
 import json
 import math
+import subprocess
+import sys
 
 import pytest
 
@@ -281,3 +283,16 @@ def test_a_switch_must_be_true_or_false(field):
     # "no" is truthy: taken as given it would fly the drones as if alone, or open a window.
     with pytest.raises(UvrpError, match=f"SimConfig.{field}: must be true or false"):
         SimConfig(**{field: "no"})
+
+
+def test_a_ctrl_c_while_the_simulators_load_still_says_so():
+    # pybullet and PyFlyt load with stderr pointed at /dev/null; the abort's line must not go there.
+    code = ("import os, signal, time\n"
+            "from uvrp import interrupts\n"
+            "from uvrp.sim.world import quiet\n"
+            "interrupts.install()\n"
+            "with quiet(1, 2):\n"
+            "    os.kill(os.getpid(), signal.SIGINT)\n"
+            "    time.sleep(30)\n")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=60)
+    assert (out.returncode, out.stderr) == (130, "uvrp: interrupted\n")

@@ -51,7 +51,23 @@ def abort() -> None:
 def say(line: bytes) -> None:
     """One line on stderr in one write (a second Ctrl-C cannot cut it in half); on a terminal a
     new line first, since a progress bar may stand on the current one."""
-    os.write(2, (b"\n" if os.isatty(2) else b"") + line + b"\n")
+    os.write(_stderr, (b"\n" if os.isatty(_stderr) else b"") + line + b"\n")
+
+
+_stderr = 2
+"""Where `say` writes: file descriptor 2, or a copy of it while 2 points elsewhere."""
+
+
+@contextmanager
+def stderr_moved(copy: int) -> Iterator[None]:
+    """While file descriptor 2 is silenced (pybullet and PyFlyt write to it as they load),
+    `say` writes to `copy`, a duplicate of the real one, so an abort still says why."""
+    global _stderr
+    before, _stderr = _stderr, copy
+    try:
+        yield
+    finally:
+        _stderr = before
 
 
 def abort_when_safe() -> None:

@@ -10,6 +10,7 @@ import sys
 
 import numpy as np
 
+from .. import interrupts
 from . import crazyflie
 
 Point3 = tuple[float, float, float]
@@ -24,10 +25,12 @@ def quiet(*fds: int):
     sys.stderr.flush()
     saved = [os.dup(fd) for fd in fds]
     devnull = os.open(os.devnull, os.O_WRONLY)
+    real_stderr = saved[fds.index(2)] if 2 in fds else 2
     try:
         for fd in fds:
             os.dup2(devnull, fd)
-        yield
+        with interrupts.stderr_moved(real_stderr):
+            yield
     finally:
         sys.stdout.flush()
         for fd, copy in zip(fds, saved):
