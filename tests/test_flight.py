@@ -7,6 +7,8 @@ from __future__ import annotations
 import itertools
 import math
 import signal
+import subprocess
+import sys
 import threading
 from contextlib import ExitStack
 
@@ -250,6 +252,21 @@ def test_a_crazyflie_that_does_not_answer_is_a_one_line_error_not_a_hang(plan, f
     finally:
         cfs.CONNECT_TIMEOUT_S = saved
     assert all(not f.commands_of("full_state") for f in fakes)
+
+
+@pytest.mark.parametrize("uri", ["udp://127.0.0.1:{port}", "radio://0/80/2M/E7E7E7E7{k:02d}"])
+def test_no_crazyflie_to_connect_to_is_one_line_with_its_cause(plan, tmp_path, uri):
+    # A closed UDP port, or no Crazyradio dongle: cflib logs each failure with a traceback.
+    p, s = plan
+    write_problem(tmp_path / "p.json", p)
+    write_solution(tmp_path / "s.json", s)
+    fleet = fleet_dict(p, [uri.format(port=k + 19870, k=k) for k in range(p.num_drones)])
+    (tmp_path / "fleet.yaml").write_text(yaml.safe_dump(fleet))
+    out = subprocess.run([sys.executable, "-m", "uvrp.cli", "fly", str(tmp_path / "p.json"), str(tmp_path / "s.json"),
+                          "--fleet", str(tmp_path / "fleet.yaml")], capture_output=True, text=True, timeout=120)
+    assert out.returncode == 2
+    assert out.stderr.count("\n") == 1 and "could not connect every Crazyflie (" in out.stderr, out.stderr
+    assert "thread" not in out.stderr  # the cause, not cflib's "one or more threads raised"
 
 
 @pytest.mark.parametrize(("change", "message"), [

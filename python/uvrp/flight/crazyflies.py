@@ -20,6 +20,7 @@ Ctrl-C is taken at the start of a control step, never inside cflib (`_catch_ctrl
 from __future__ import annotations
 
 import contextlib
+import logging
 import math
 import signal
 import threading
@@ -189,6 +190,28 @@ def _PREFLIGHT(uri: str) -> list[tuple[str, tuple]]:  # noqa: N802 (a table, spe
             ("param", ("kalman.resetEstimation", 1)), ("param", ("kalman.resetEstimation", 0))]
 
 
+def _keep_cflib_quiet() -> None:
+    """cflib logs a failed link as an error with its traceback, which with no logging set up
+    goes to stderr (logging's last resort): three tracebacks before the command's one line.
+    The flight says what failed itself, so then cflib's records are dropped; a program that
+    set up logging keeps them."""
+    if not logging.getLogger().hasHandlers():
+        logging.getLogger("cflib").addHandler(logging.NullHandler())
+        logging.getLogger("cflib").propagate = False
+
+
+def _first_cause(error: BaseException) -> str:
+    """The first line of the error at the bottom of `error`'s chain: cflib's Swarm wraps each
+    link's own error ("Cannot find a Crazyradio Dongle") in one that says only that a thread
+    failed."""
+    seen = set()
+    while error.__cause__ is not None and id(error) not in seen:
+        seen.add(id(error))
+        error = error.__cause__
+    lines = str(error).strip().splitlines()
+    return lines[0] if lines else type(error).__name__
+
+
 class CrazyflieWorld(_Streaming):
     """The fleet's Crazyflies, connected in parallel through cflib's `Swarm`."""
 
@@ -200,6 +223,7 @@ class CrazyflieWorld(_Streaming):
 
         from . import udplink
 
+        _keep_cflib_quiet()
         cflib.crtp.init_drivers()
         udplink.install()
         self._catch_ctrl_c()
@@ -273,7 +297,7 @@ class CrazyflieWorld(_Streaming):
         opener.start()
         opener.join(CONNECT_TIMEOUT_S)
         if opener.is_alive() or failure:
-            why = f"({failure[0]})" if failure else f"(not connected within {CONNECT_TIMEOUT_S:g} s)"
+            why = f"({_first_cause(failure[0])})" if failure else f"(not connected within {CONNECT_TIMEOUT_S:g} s)"
             with contextlib.suppress(Exception):
                 self._swarm.close_links()
             raise UvrpError(f"fleet: could not connect every Crazyflie {why}")
