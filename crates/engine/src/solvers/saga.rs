@@ -93,7 +93,12 @@ impl SagaParams {
         // count within what a machine and a u64 hold.
         within("population", self.population, 2, 10_000)?;
         within("children_per_pair", self.children_per_pair, 1, 100)?;
-        within("sa_elite", self.sa_elite, 1, self.population)?;
+        if !(1..=self.population).contains(&self.sa_elite) {
+            return Err(format!(
+                "sa_elite: must be an integer in [1, population = {}], got {} (a population below the default sa_elite 3 needs sa_elite set too)",
+                self.population, self.sa_elite
+            ));
+        }
         for (name, v) in [("ga_iterations", self.ga_iterations), ("sa_iterations", self.sa_iterations), ("alternations", self.alternations)] {
             within(name, v, 0, 1_000_000_000)?;
         }
