@@ -66,7 +66,7 @@ MAX_LITERALS = 100_000
 """Largest model accepted, in Boolean literals (`model_literals`) times CP-SAT workers (each
 worker holds its own copy of the model). Measured at the default 2 workers (50,000 literals:
 about 20 drones x 47 missions, 100 x 21): the model builds in 0.28 GB and the process peaks at
-0.75 GB after a 60 s search; at 100,000 literals it reached 1.25 GB."""
+0.79-0.80 GB after a 60 s search (`benchmarks/RESULTS.md`); at 100,000 literals it reached 1.25 GB."""
 BOUND_SHARE = 0.1
 """The engine bound's share of the time limit."""
 BUILD_S_PER_LITERAL = 70e-6
