@@ -3,13 +3,14 @@ writing so that an interrupted run never leaves a half-written file."""
 
 from __future__ import annotations
 
+import functools
 import json
 import math
 import os
 import stat
 import sys
 import tempfile
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from pathlib import Path
 from typing import Any
 
@@ -234,6 +235,8 @@ def write_text(path: str | os.PathLike[str], text: str) -> Path:
 
 #: Widest value `json_text` writes on one line (unless it is a list of numbers or strings).
 JSON_LINE = 100
+#: A container of more members than this is wider than `JSON_LINE` whatever they are.
+_SURELY_WIDE = JSON_LINE // 3 + 1
 
 
 def json_text(data: Any) -> str:
@@ -242,21 +245,46 @@ def json_text(data: Any) -> str:
     objects and lists puts each member on a line of its own, and a list of numbers or strings
     stays on one line however long (a plan's order is one line, each mission one line, where
     `indent=` would write each number on a line of its own)."""
-    return _laid_out(data, json.dumps(data, allow_nan=False), "") + "\n"
+    return _laid_out(data, "") + "\n"
 
 
-def _laid_out(value: Any, compact: str, pad: str) -> str:
-    if len(compact) <= JSON_LINE or not value or not isinstance(value, (dict, list)):
-        return compact
+def _compact_encoder() -> Callable[[Any], str]:
+    """`json.dumps(value, allow_nan=False)`: json's C encoder made once, as `json.dumps` makes
+    it anew for every call (that cost five times the encoding for the 200,000 missions of a
+    large problem, one call each). It is json's internal interface, so it is checked against
+    `json.dumps`, which is used wherever it is missing or differs."""
+    from json import encoder
+
+    dumps = functools.partial(json.dumps, allow_nan=False)
+    try:
+        encode = encoder.c_make_encoder(None, encoder.JSONEncoder().default, encoder.encode_basestring_ascii, None,
+                                        ": ", ", ", False, False, False)
+        probe = {"a": [1, -0.0, 1e308, True, None, "\u00e9\n"], "b": {"c": []}}
+        if "".join(encode(probe, 0)) == dumps(probe):
+            return lambda value: "".join(encode(value, 0))
+    except Exception:  # noqa: BLE001 - any failure of an internal interface means: do not use it
+        pass
+    return dumps
+
+
+_dumps = _compact_encoder()
+
+
+def _laid_out(value: Any, pad: str) -> str:
+    container = isinstance(value, (dict, list))
+    if not container or len(value) < _SURELY_WIDE:
+        compact = _dumps(value)
+        if len(compact) <= JSON_LINE or not container or not value:
+            return compact
     if isinstance(value, list) and not any(isinstance(item, (dict, list)) for item in value):
-        return compact
+        return _dumps(value)
     if isinstance(value, dict) and not all(isinstance(key, str) for key in value):
-        return compact  # json writes other keys (1, None) as strings; keep that to it
+        return _dumps(value)  # json writes other keys (1, None) as strings; keep that to it
     inner = pad + "  "
     if isinstance(value, dict):
-        lines = [f"{inner}{json.dumps(key)}: {_laid_out(item, json.dumps(item), inner)}" for key, item in value.items()]
+        lines = [f"{inner}{_dumps(key)}: {_laid_out(item, inner)}" for key, item in value.items()]
         return "{\n" + ",\n".join(lines) + "\n" + pad + "}"
-    lines = [inner + _laid_out(item, json.dumps(item), inner) for item in value]
+    lines = [inner + _laid_out(item, inner) for item in value]
     return "[\n" + ",\n".join(lines) + "\n" + pad + "]"
 
 
