@@ -21,11 +21,11 @@ from .result import Progress, ProgressCallback
 
 ENGINE_SOLVERS = ("random", "saga", "lns")
 
-# Seconds reading the plan back, its check and its evaluation take after the search, per
-# mission, per drone slot and in all (measured on two busy cores: 0.62-0.76 s for 200,000
-# one-drone missions, 0.82 s for 200,000 missions of 400,000 slots, 0.02-0.03 s for 10,000
-# missions of 20,000 slots), with a margin.
-FINISH_S_PER_MISSION = 4e-6
+# Seconds reading the plan back (the binding's lists, then `Solution`), its check and its
+# evaluation take after the search, per mission, per drone slot and in all (measured on two
+# busy cores: 0.9-1.1 s for 200,000 missions of 200,000 or 400,000 slots, 0.02-0.03 s for
+# 10,000 missions of 20,000 slots), with a margin.
+FINISH_S_PER_MISSION = 6e-6
 FINISH_S_PER_SLOT = 5e-7
 FINISH_S = 0.02
 
