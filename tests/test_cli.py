@@ -94,7 +94,8 @@ def test_an_empty_file_or_folder_name_is_refused(tmp_path, capsys, monkeypatch, 
     with pytest.raises(SystemExit) as stop:  # argparse's own exit, at parsing
         main([a.format(p=p, s=s) for a in args])
     assert stop.value.code == 2
-    assert "an empty name" in capsys.readouterr().err
+    err = capsys.readouterr().err
+    assert ("an empty folder name" if args[0] in ("plot", "experiment") else "an empty file name") in err, err
     assert sorted(f.name for f in tmp_path.iterdir()) == ["p.json", "s.json"]
 
 

@@ -20,7 +20,7 @@ from .errors import UvrpError
 from .evaluation import DEFAULT_MU, evaluate
 from .generate import MAX_DRONES, MAX_MISSIONS, PRESETS, generate
 from .limits import MAX_COUNT, MAX_SEED, MAX_TIME_LIMIT_S
-from .io import check_writable, problem_to_dict, read_problem, read_solution, write_json, write_problem, write_solution
+from .io import check_writable, json_text, problem_to_dict, read_problem, read_solution, write_json, write_problem, write_solution
 from .progress import JobBar, SimBar, SolverBar, bar
 from .solve import DEFAULT_SOLVER, SOLVERS, solve
 
@@ -43,9 +43,16 @@ def _integer(lo: int, hi: int) -> Any:
 
 
 def _path(text: str) -> Path:
-    """A file or folder name; an empty one is refused (as a Path it would be ".", this folder)."""
+    """A file name; an empty one is refused (as a Path it would be ".", this folder)."""
     if not text:
-        raise argparse.ArgumentTypeError("an empty name; give a file or folder (. for this folder)")
+        raise argparse.ArgumentTypeError("an empty file name")
+    return Path(text)
+
+
+def _folder(text: str) -> Path:
+    """A folder name; an empty one is refused rather than read as this folder."""
+    if not text:
+        raise argparse.ArgumentTypeError("an empty folder name (give . for this folder)")
     return Path(text)
 
 
@@ -195,7 +202,7 @@ def cmd_generate(a: argparse.Namespace) -> int:
         if not a.quiet:
             print(f"wrote {a.output}: {a.drones} drones, {a.missions} missions", file=sys.stderr)
     else:
-        print(json.dumps(problem_to_dict(problem), indent=2))
+        sys.stdout.write(json_text(problem_to_dict(problem)))
     return 0
 
 
@@ -403,7 +410,7 @@ def build_parser() -> argparse.ArgumentParser:
         q.add_argument("--cluster", choices=("local",), help="start a Dask LocalCluster (--workers processes)")
         q.add_argument("--resume", action="store_true",
                        help="skip the jobs already in OUTPUT/jobs.jsonl (refused if written with other settings)")
-        q.add_argument("-o", "--output", type=_path, default=Path(output))
+        q.add_argument("-o", "--output", type=_folder, default=Path(output))
         common(q)
 
     g = sub.add_parser("generate", help="generate a random instance")
@@ -498,7 +505,7 @@ def build_parser() -> argparse.ArgumentParser:
     pl = sub.add_parser("plot", help="draw a plan's routes and timeline")
     pl.add_argument("problem", type=_path)
     pl.add_argument("solution", type=_path)
-    pl.add_argument("-o", "--output", type=_path, default=Path("plots"), help="folder for routes.png, timeline.png")
+    pl.add_argument("-o", "--output", type=_folder, default=Path("plots"), help="folder for routes.png, timeline.png")
     pl.set_defaults(func=cmd_plot)
 
     vw = sub.add_parser("view", help="write a self-contained HTML replay of a log, or of a plan's prediction")
@@ -507,7 +514,7 @@ def build_parser() -> argparse.ArgumentParser:
     vw.set_defaults(func=cmd_view)
 
     d = sub.add_parser("demo", help="generate, solve and compare on the embedded default")
-    d.add_argument("-o", "--output", type=_path, default=Path("uvrp-demo"))
+    d.add_argument("-o", "--output", type=_folder, default=Path("uvrp-demo"))
     d.add_argument("--seed", type=SEED, default=0)
     common(d)
     d.set_defaults(func=cmd_demo)

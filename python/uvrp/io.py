@@ -256,15 +256,22 @@ def _compact_encoder() -> Callable[[Any], str]:
     from json import encoder
 
     dumps = functools.partial(json.dumps, allow_nan=False)
+    markers: dict[int, Any] = {}  # as json.dumps's: a circular value is a ValueError
     try:
-        encode = encoder.c_make_encoder(None, encoder.JSONEncoder().default, encoder.encode_basestring_ascii, None,
+        encode = encoder.c_make_encoder(markers, encoder.JSONEncoder().default, encoder.encode_basestring_ascii, None,
                                         ": ", ", ", False, False, False)
         probe = {"a": [1, -0.0, 1e308, True, None, "\u00e9\n"], "b": {"c": []}}
-        if "".join(encode(probe, 0)) == dumps(probe):
-            return lambda value: "".join(encode(value, 0))
+        if "".join(encode(probe, 0)) != dumps(probe):
+            return dumps
     except Exception:  # noqa: BLE001 - any failure of an internal interface means: do not use it
-        pass
-    return dumps
+        return dumps
+
+    def encoded(value: Any) -> str:
+        try:
+            return "".join(encode(value, 0))
+        finally:
+            markers.clear()  # what a failed call leaves would make the next one see a circle
+    return encoded
 
 
 _dumps = _compact_encoder()

@@ -60,8 +60,8 @@ impl<'a> Budget<'a> {
     }
 
     /// Whether the deadline is still ahead and no stop was asked for. The work count is the
-    /// assignment's alone: the bounds' other parts, linear in the instance, always run in full
-    /// without a deadline, so that bound stays the same for the same work.
+    /// assignment's alone: the bounds' other parts, linear in the instance, run in full without
+    /// a deadline or a stop, so the bound stays the same for the same work.
     pub fn in_time(&mut self) -> bool {
         if self.stopped {
             return false;

@@ -77,7 +77,7 @@ pub fn lower_bounds_with(p: &Problem, budget: &mut Budget) -> Bounds {
         // The nearest other heavy delivery to each heavy pickup (all pairs took O(heavy^2)).
         let (heavy_x, heavy_y): (Vec<_>, Vec<_>) = heavy.iter().map(|&i| (x[i], y[i])).unzip();
         let mut legs_in = vec![0.0; heavy.len()];
-        if budget.in_time() {
+        if heavy.len() <= IN_TIME_BLOCK || budget.in_time() {
             let heavy_sites = Sites::new(&heavy_y);
             let mut found = Vec::new();
             legs_in = each_in_time(heavy.len(), budget, |at| {
@@ -102,17 +102,21 @@ pub fn lower_bounds_with(p: &Problem, budget: &mut Budget) -> Bounds {
     Bounds { distance: distance_lb, time: single.max(work).max(chain).max(packing) }
 }
 
+/// Items the linear parts compute between two looks at the budget, and always compute first
+/// (microseconds: a small instance gets its whole bound even with no time or a stop request).
+const IN_TIME_BLOCK: usize = 4096;
+
 /// `f(i)` for every `i < count`, and 0 (below any flight's time) from wherever the deadline or
-/// a stop request cut it short: a bound found in time is kept, the rest stays valid.
+/// a stop request cut it short after the first block: a bound found in time is kept, the rest
+/// stays valid.
 fn each_in_time(count: usize, budget: &mut Budget, mut f: impl FnMut(usize) -> f64) -> Vec<f64> {
-    const CHECK_EVERY: usize = 4096;
     let mut out = vec![0.0; count];
-    for (block, slots) in out.chunks_mut(CHECK_EVERY).enumerate() {
-        if !budget.in_time() {
+    for (block, slots) in out.chunks_mut(IN_TIME_BLOCK).enumerate() {
+        if block > 0 && !budget.in_time() {
             break;
         }
         for (k, slot) in slots.iter_mut().enumerate() {
-            *slot = f(block * CHECK_EVERY + k);
+            *slot = f(block * IN_TIME_BLOCK + k);
         }
     }
     out
@@ -149,7 +153,7 @@ mod tests {
     #[test]
     fn bounds_cut_short_stay_below_the_full_ones() {
         use rand::{Rng, SeedableRng};
-        for (n, m, seed) in [(1, 300, 1), (3, 200, 2), (20, 500, 3)] {
+        for (n, m, seed) in [(1, 300, 1), (1, 2 * IN_TIME_BLOCK, 4), (3, 200, 2), (20, 500, 3)] {
             let mut rng = rand_pcg::Pcg64Mcg::seed_from_u64(seed);
             let mut pt = || [rng.random_range(0.0..4.0), rng.random_range(0.0..4.0)];
             let depots = (0..n).map(|_| pt()).collect();
@@ -157,7 +161,8 @@ mod tests {
             let deliveries = (0..m).map(|_| pt()).collect();
             let weights = (0..m).map(|i| (1 + i % n.min(3)) as f64).collect();
             let p = Problem::new(depots, pickups, deliveries, weights, 1.0, 0.5, 0.0, 0.0).unwrap();
-            let full = lower_bounds(&p);
+            // (At the large size, the assignment's work is spent at once: debug builds are slow.)
+            let full = if m <= IN_TIME_BLOCK { lower_bounds(&p) } else { lower_bounds_with(&p, &mut Budget::with_work(1)) };
             let past = lower_bounds_within(&p, Some(Instant::now()));
             let mut no = || false;
             let stopped = lower_bounds_with(&p, &mut Budget::with_work(u64::MAX).asking(&mut no));
@@ -165,7 +170,13 @@ mod tests {
                 assert!(cut.distance >= p.total_loaded() && cut.distance <= full.distance, "{n} {m}: {cut:?} {full:?}");
                 assert!(cut.time > 0.0 && cut.time <= full.time, "{n} {m}: {cut:?} {full:?}");
             }
-            if n == 1 {
+            if m <= IN_TIME_BLOCK {
+                // A small instance's linear parts run in full even so: only the assignment,
+                // as when its work is spent at once, is cut.
+                let no_assignment = lower_bounds_with(&p, &mut Budget::with_work(1));
+                assert_eq!(past, no_assignment);
+                assert_eq!(stopped, no_assignment);
+            } else if n == 1 {
                 // The heavy chain was not followed to its end: it is what sets J_time here.
                 assert!(stopped.time < full.time, "{stopped:?} {full:?}");
             }

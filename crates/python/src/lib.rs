@@ -61,9 +61,10 @@ fn check_solution(problem: &PyProblem, order: Vec<usize>, drones: Vec<Vec<usize>
 
 /// `(J_dist, J_time)` of a solution, checked (see `uvrp.evaluation.objective`).
 #[pyfunction]
-fn evaluate_objective(problem: &PyProblem, order: Vec<usize>, drones: Vec<Vec<usize>>) -> PyResult<(f64, f64)> {
+fn evaluate_objective(py: Python<'_>, problem: &PyProblem, order: Vec<usize>, drones: Vec<Vec<usize>>) -> PyResult<(f64, f64)> {
     let p = &problem.inner;
-    let cost = evaluate(p, &to_solution(p, order, drones)?).cost;
+    let s = to_solution(p, order, drones)?;
+    let cost = py.detach(|| Evaluator::new(p).cost(p, &s.order, &s.groups));
     Ok((cost.distance, cost.time))
 }
 

@@ -193,11 +193,12 @@ def _PREFLIGHT(uri: str) -> list[tuple[str, tuple]]:  # noqa: N802 (a table, spe
 def _keep_cflib_quiet() -> None:
     """cflib logs a failed link as an error with its traceback, which with no logging set up
     goes to stderr (logging's last resort): three tracebacks before the command's one line.
-    The flight says what failed itself, so then cflib's records are dropped; a program that
-    set up logging keeps them."""
-    if not logging.getLogger().hasHandlers():
-        logging.getLogger("cflib").addHandler(logging.NullHandler())
-        logging.getLogger("cflib").propagate = False
+    The flight says what failed itself. A NullHandler on cflib's logger is what a library
+    does about that: the last resort is no longer used, and a program that sets up logging,
+    before or after, still gets cflib's records."""
+    log = logging.getLogger("cflib")
+    if not any(isinstance(h, logging.NullHandler) for h in log.handlers):
+        log.addHandler(logging.NullHandler())
 
 
 def _first_cause(error: BaseException) -> str:

@@ -1,7 +1,8 @@
 """The world with quadrotor dynamics: each drone is PyFlyt's `QuadX` with its Crazyflie 2.x model
 (`cf2x`: motor lag and noise, drag, PyBullet rigid-body physics at 240 Hz) under PyFlyt's own
-cascaded PID controllers (two of its gains raised, see below), in its ground-frame velocity mode
-(vx, vy, yaw rate, vz) at 120 Hz.
+cascaded PID controllers (the velocity loop's gains and tilt limit, the attitude gain and the
+climb's integral gain raised, see below), in its ground-frame velocity mode (vx, vy, yaw rate,
+vz) at 120 Hz.
 
 What the agents send is a position setpoint per control step, as they would to a Crazyflie. The
 tracking law on top of PyFlyt's velocity loop is the usual one for following a trajectory:

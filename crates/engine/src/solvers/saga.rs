@@ -94,10 +94,13 @@ impl SagaParams {
         within("population", self.population, 2, 10_000)?;
         within("children_per_pair", self.children_per_pair, 1, 100)?;
         if !(1..=self.population).contains(&self.sa_elite) {
-            return Err(format!(
-                "sa_elite: must be an integer in [1, population = {}], got {} (a population below the default sa_elite 3 needs sa_elite set too)",
-                self.population, self.sa_elite
-            ));
+            let default = SagaParams::default().sa_elite;
+            let hint = if self.sa_elite == default && self.population < default {
+                format!(" (the default {default}: a population of {} needs sa_elite set too)", self.population)
+            } else {
+                String::new()
+            };
+            return Err(format!("sa_elite: must be an integer in [1, population = {}], got {}{hint}", self.population, self.sa_elite));
         }
         for (name, v) in [("ga_iterations", self.ga_iterations), ("sa_iterations", self.sa_iterations), ("alternations", self.alternations)] {
             within(name, v, 0, 1_000_000_000)?;
