@@ -26,6 +26,16 @@ def alone(problem: Problem, mu: float) -> float:
     return routes_bound(problem, mu, 0.0, 0.0)
 
 
+def test_everything_in_one_place_still_gives_a_bound():
+    # Found by hypothesis: with no distance anywhere the distance weight passed 2^63 and CP-SAT
+    # refused the model (no bound at all). The plan's J is its service time alone.
+    p = Problem([Drone((0.0, 0.0))], [Mission((0.0, 0.0), (0.0, 0.0), 1.0)], capacity=1.0, speed=0.5,
+                pickup_time=0.5, dropoff_time=0.25)
+    for mu in (0.0, 0.9921875, 1.0):
+        best = reference.brute_force_optimum(p, mu)
+        assert best * (1 - 1e-9) - 1e-12 <= routes_bound(p, mu, 0.0, 0.0) <= best + 1e-12
+
+
 @settings(max_examples=30, deadline=None)
 @given(small_problems(), st.floats(0.0, 1.0))
 def test_never_above_the_brute_force_optimum(problem, mu):

@@ -48,8 +48,11 @@ class Scales:
         largest_cost = mu * max_distance_m + (1.0 - mu) * horizon_s
         k = _power_of_two_below(2.0**OBJECTIVE_BITS, largest_cost)
         # Exact: products and quotients of powers of two and one float; floored, so never above.
-        return Scales(time_unit, distance_unit, k, math.floor(mu * k / distance_unit),
-                      math.floor((1.0 - mu) * k / time_unit))
+        # A quantity that is 0 in every plan (all points in one place, no service time) weighs
+        # 0: its unit is 1, not 2^UNIT_BITS over it, and its weight would pass 2^63.
+        w_dist = math.floor(mu * k / distance_unit) if max_distance_m > 0.0 else 0
+        w_time = math.floor((1.0 - mu) * k / time_unit) if horizon_s > 0.0 else 0
+        return Scales(time_unit, distance_unit, k, w_dist, w_time)
 
     def seconds(self, s: float) -> int:
         return math.floor(s * self.time_unit)
