@@ -290,6 +290,7 @@ fn hungarian(
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::solvers::sampling::instance;
 
     fn unlimited() -> Budget<'static> {
         Budget::with_work(u64::MAX)
@@ -321,18 +322,6 @@ mod tests {
         // Row minima as the start: the greedy phase matches some rows at once.
         let rows = vec![1.0, 0.0, 2.0];
         assert_eq!(hungarian(3, |r, k| c[r][k], rows, vec![0.0; 3], &mut unlimited()), Some((best, true)));
-    }
-
-    fn instance(n: usize, m: usize, seed: u64) -> Problem {
-        use rand::Rng;
-        use rand::SeedableRng;
-        let mut rng = rand_pcg::Pcg64Mcg::seed_from_u64(seed);
-        let mut pt = || [rng.random_range(0.0..4.0), rng.random_range(0.0..4.0)];
-        let depots = (0..n).map(|_| pt()).collect();
-        let pickups = (0..m).map(|_| pt()).collect();
-        let deliveries = (0..m).map(|_| pt()).collect();
-        let weights = (0..m).map(|i| (1 + i % n.min(3)) as f64).collect();
-        Problem::new(depots, pickups, deliveries, weights, 1.0, 0.5, 0.0, 0.0).unwrap()
     }
 
     /// The slot-level assignment by brute force over all column permutations.

@@ -152,15 +152,8 @@ mod tests {
     /// than the full ones; the one-drone instance makes every mission heavy.
     #[test]
     fn bounds_cut_short_stay_below_the_full_ones() {
-        use rand::{Rng, SeedableRng};
         for (n, m, seed) in [(1, 300, 1), (1, 2 * IN_TIME_BLOCK, 4), (3, 200, 2), (20, 500, 3)] {
-            let mut rng = rand_pcg::Pcg64Mcg::seed_from_u64(seed);
-            let mut pt = || [rng.random_range(0.0..4.0), rng.random_range(0.0..4.0)];
-            let depots = (0..n).map(|_| pt()).collect();
-            let pickups = (0..m).map(|_| pt()).collect();
-            let deliveries = (0..m).map(|_| pt()).collect();
-            let weights = (0..m).map(|i| (1 + i % n.min(3)) as f64).collect();
-            let p = Problem::new(depots, pickups, deliveries, weights, 1.0, 0.5, 0.0, 0.0).unwrap();
+            let p = crate::solvers::sampling::instance(n, m, seed);
             // (At the large size, the assignment's work is spent at once: debug builds are slow.)
             let full = if m <= IN_TIME_BLOCK { lower_bounds(&p) } else { lower_bounds_with(&p, &mut Budget::with_work(1)) };
             let past = lower_bounds_within(&p, Some(Instant::now()));
