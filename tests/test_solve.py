@@ -86,6 +86,14 @@ def test_params_are_settable_and_checked(paper_small):
         solve(paper_small, "random", mu=1.5)
 
 
+def test_more_lns_chains_than_memory_holds_are_refused_before_the_search():
+    # Each chain keeps a walk of every drone per snapshot: 256 of them at 10,000 drones and
+    # 4,000 missions would take about 5 GB.
+    big = generate("paper", drones=10_000, missions=4_000, seed=1)
+    with pytest.raises(UvrpError, match=r"chains: 256 chains .* use at most \d+$"):
+        solve(big, "lns", params={"chains": 256}, time_limit=60)
+
+
 def test_trivial_problems(line_pair):
     empty = line_pair.replace(missions=())
     for solver in ("random", "saga", "lns", "exact"):

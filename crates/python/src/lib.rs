@@ -260,8 +260,10 @@ fn solve<'py>(
     if let Some((k, _)) = given.iter().next() {
         return Err(PyValueError::new_err(format!("unknown parameter '{k}'")));
     }
-    if let Params::Saga(sp) = &parsed {
-        sp.check_memory(&problem.inner).map_err(PyValueError::new_err)?;
+    match &parsed {
+        Params::Saga(sp) => sp.check_memory(&problem.inner).map_err(PyValueError::new_err)?,
+        Params::Lns(lp) => lp.check_memory(&problem.inner).map_err(PyValueError::new_err)?,
+        Params::Random(_) => {}
     }
     let time_limit = time_limit.map(|t| duration("time_limit", t)).transpose()?;
     let limits = Limits { time_limit, max_iterations };

@@ -157,6 +157,23 @@ impl LnsParams {
         Ok(())
     }
 
+    /// Refuses more chains than `MAX_CHAINS_BYTES` holds on this problem (256 chains of a
+    /// 10,000-drone, 200,000-mission plan would take 40 GB). The default two always fit.
+    pub fn check_memory(&self, p: &Problem) -> Result<(), String> {
+        let per_chain = Incremental::chain_bytes(p);
+        let bytes = per_chain * self.chains as u128;
+        if bytes > MAX_CHAINS_BYTES {
+            return Err(format!(
+                "chains: {} chains of this problem's plans need about {} MB, more than the {} MB allowed; use at most {}",
+                self.chains,
+                bytes / 1_000_000,
+                MAX_CHAINS_BYTES / 1_000_000,
+                (MAX_CHAINS_BYTES / per_chain).max(1)
+            ));
+        }
+        Ok(())
+    }
+
     fn budget(&self, m: usize) -> u64 {
         if self.iterations > 0 {
             self.iterations
@@ -165,6 +182,9 @@ impl LnsParams {
         }
     }
 }
+
+/// Memory the search's chains may take together.
+pub const MAX_CHAINS_BYTES: u128 = 4_000_000_000;
 
 #[derive(Debug, Clone, Copy)]
 enum Move {
@@ -1297,6 +1317,18 @@ mod tests {
     use crate::problem::distance;
     use crate::solution::check;
     use crate::solvers::sampling::instance;
+
+    #[test]
+    fn the_default_chains_fit_the_largest_problem_and_too_many_are_refused() {
+        let largest = instance(10_000, 200_000, 1);
+        LnsParams::default().check_memory(&largest).unwrap();
+        let message = LnsParams { chains: 256, ..LnsParams::default() }.check_memory(&largest).unwrap_err();
+        assert!(message.starts_with("chains: 256 chains") && message.contains("use at most"), "{message}");
+        let most: usize = message.rsplit(' ').next().unwrap().parse().unwrap();
+        LnsParams { chains: most, ..LnsParams::default() }.check_memory(&largest).unwrap();
+        LnsParams { chains: most + 1, ..LnsParams::default() }.check_memory(&largest).unwrap_err();
+        LnsParams { chains: 256, ..LnsParams::default() }.check_memory(&instance(20, 300, 1)).unwrap();
+    }
 
     #[test]
     fn returns_a_valid_plan_whose_cost_is_exact_and_not_worse_than_the_construction() {

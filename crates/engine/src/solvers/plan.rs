@@ -98,9 +98,23 @@ pub(crate) struct Incremental {
 }
 
 impl Incremental {
+    /// Missions between two snapshots of a plan's walk: about the square root of `m`.
+    fn block_of(m: usize) -> usize {
+        ((m as f64).sqrt().round() as usize).max(4)
+    }
+
+    /// Bytes one search chain holds for `p`, within about 10% (measured 51 MB against 47 at
+    /// n = 10,000, m = 20,000): a walk of every drone per snapshot, in its plan and in its own
+    /// evaluator, and the plan's per-mission vectors.
+    pub fn chain_bytes(p: &Problem) -> u128 {
+        let (n, m) = (p.num_drones() as u128, p.num_missions() as u128);
+        let walks = 2 * (m / Self::block_of(p.num_missions()) as u128 + 1) + 2;
+        walks * n * std::mem::size_of::<crate::evaluate::DroneState>() as u128 + 64 * m + 8 * p.group_slots() as u128
+    }
+
     pub fn new(p: &Problem, mu: f64) -> Self {
         let m = p.num_missions();
-        let block = ((m as f64).sqrt().round() as usize).max(4);
+        let block = Self::block_of(m);
         Incremental {
             block,
             mu,
