@@ -18,7 +18,7 @@ from . import _engine, relaxation
 from .callbacks import check_callback, says_stop
 from .errors import UvrpError
 from .evaluation import DEFAULT_MU, check_mu
-from .limits import check_seconds
+from .limits import check_seconds, shown
 from .model import Problem, check_problem
 
 
@@ -62,7 +62,7 @@ def lower_bound(problem: Problem, mu: float = DEFAULT_MU, time_limit: float | No
     if time_limit is not None:
         time_limit = check_seconds("time_limit", time_limit)
     if not isinstance(relax, bool):
-        raise UvrpError(f"relax: must be True or False, got {relax!r}")
+        raise UvrpError(f"relax: must be True or False, got {shown(relax)}")
     started = time.monotonic()
     distance, time_bound = _engine_bounds(problem, time_limit, proceed)
     bound = LowerBound(distance, time_bound, mu)

@@ -9,13 +9,12 @@ from __future__ import annotations
 
 import time
 from dataclasses import dataclass
-from numbers import Integral
 from typing import Any
 
 from . import _engine
 from .callbacks import says_stop
 from .errors import UvrpError
-from .limits import MAX_COUNT, check_seconds, finite, shown  # noqa: F401 - check_seconds is imported from here too
+from .limits import MAX_COUNT, check_seconds, finite, shown, whole  # noqa: F401 - check_seconds is imported from here too
 from .model import Problem, Solution
 from .result import Progress, ProgressCallback
 
@@ -33,10 +32,11 @@ FINISH_S = 0.02
 
 def check_count(name: str, value: Any, smallest: int = 0) -> int:
     """An integer in [smallest, 2**64): seeds, iteration limits, integer parameters."""
-    if isinstance(value, bool) or not isinstance(value, Integral) or not smallest <= value <= MAX_COUNT:
+    number = whole(value)
+    if number is None or not smallest <= number <= MAX_COUNT:
         at_least = f" (at least {smallest})" if smallest else ""  # the range itself is the solver's to say
         raise UvrpError(f"{name}: must be a whole number{at_least}, got {shown(value)}")
-    return int(value)
+    return number
 
 
 def check_number(name: str, value: Any) -> float:
@@ -90,7 +90,7 @@ def check_engine_params(solver: str, given: dict[str, Any]) -> dict[str, Any]:
         label = f"{solver}: parameter {name!r}"
         if isinstance(default, bool):
             if not isinstance(value, bool):
-                raise UvrpError(f"{label}: must be true or false, got {value!r}")
+                raise UvrpError(f"{label}: must be true or false, got {shown(value)}")
             checked[name] = value
         elif isinstance(default, int):
             checked[name] = check_count(label, value)

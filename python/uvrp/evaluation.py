@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import numbers
 from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any
@@ -12,15 +11,16 @@ import numpy as np
 from . import _engine
 from .errors import SolutionError, UvrpError
 from .model import Problem, Solution, check_problem, check_solution
-from .limits import shown
+from .limits import finite, shown
 
 DEFAULT_MU = 0.2
 
 
 def check_mu(mu: float) -> float:
-    if isinstance(mu, (bool, np.bool_)) or not isinstance(mu, numbers.Real) or not 0.0 <= mu <= 1.0:
+    number = None if isinstance(mu, np.bool_) else finite(mu)
+    if number is None or not 0.0 <= number <= 1.0:
         raise UvrpError(f"mu: must be a number in [0, 1], got {shown(mu)}")
-    return float(mu) + 0.0  # -0.0 becomes 0.0
+    return number + 0.0  # -0.0 becomes 0.0
 
 
 @dataclass(frozen=True)

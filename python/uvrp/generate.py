@@ -6,7 +6,7 @@ from __future__ import annotations
 import numpy as np
 
 from .errors import UvrpError
-from .limits import MAX_SEED, shown
+from .limits import MAX_SEED, finite, shown, whole
 from .model import Drone, Mission, Problem
 
 PRESETS = ("paper",)
@@ -31,15 +31,16 @@ def generate(preset: str = "paper", drones: int = 4, missions: int = 60, seed: i
     `min_depot_separation` (m) moves depots that are closer than that to an earlier one, so a
     swarm can take off safely; the rest of the instance stays as without it.
     """
-    if preset not in PRESETS:
-        raise UvrpError(f"preset: unknown preset {preset!r} (known: {', '.join(PRESETS)})")
-    check_int("drones", drones, 1, MAX_DRONES)
-    check_int("missions", missions, 0, MAX_MISSIONS)
-    check_int("seed", seed, 0, MAX_SEED)
-    if isinstance(min_depot_separation, bool) or not isinstance(min_depot_separation, (int, float)) \
-            or not 0.0 <= min_depot_separation <= PAPER_WORKSPACE_M * 2:
+    if not isinstance(preset, str) or preset not in PRESETS:
+        raise UvrpError(f"preset: unknown preset {shown(preset)} (known: {', '.join(PRESETS)})")
+    drones = check_int("drones", drones, 1, MAX_DRONES)
+    missions = check_int("missions", missions, 0, MAX_MISSIONS)
+    seed = check_int("seed", seed, 0, MAX_SEED)
+    separation = finite(min_depot_separation)
+    if separation is None or not 0.0 <= separation <= PAPER_WORKSPACE_M * 2:
         raise UvrpError(f"min_depot_separation: must be a distance in [0, {PAPER_WORKSPACE_M * 2:g}] m, "
-                        f"got {min_depot_separation}")
+                        f"got {shown(min_depot_separation)}")
+    min_depot_separation = separation
     rng = np.random.Generator(np.random.PCG64(seed))
     side = PAPER_WORKSPACE_M
     depots = rng.uniform(0.0, side, size=(drones, 2))
@@ -70,9 +71,10 @@ def generate(preset: str = "paper", drones: int = 4, missions: int = 60, seed: i
 
 def check_int(name: str, value: object, lo: int, hi: int) -> int:
     """`value` as an int in [lo, hi] (not a bool, not a float), or a `UvrpError` naming it."""
-    if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or not lo <= value <= hi:
+    number = whole(value)
+    if number is None or not lo <= number <= hi:
         raise UvrpError(f"{name}: must be an integer in [{lo}, {hi}], got {shown(value)}")
-    return int(value)
+    return number
 
 
 #: Draws per depot before `_spread` gives up.

@@ -16,6 +16,7 @@ from typing import Any
 
 from . import interrupts
 from .errors import ProblemError, SolutionError, UvrpError
+from .limits import shown
 from .model import DRONE_FIELDS, MISSION_FIELDS, PROBLEM_FIELDS, Drone, Mission, Problem, Solution, check_problem, check_solution
 
 PROBLEM_FORMAT = "uvrp-problem/1"
@@ -71,9 +72,23 @@ def load_json(path: str | os.PathLike[str], err: type[UvrpError] = UvrpError) ->
 
 
 def _path(path: Any) -> Path:
+    """A file name as a Path, or a one-line error for what no file can be called: not text (a
+    `bytes` name too), a NUL character, or characters this system cannot encode."""
     if isinstance(path, bool) or not isinstance(path, (str, os.PathLike)):
         raise UvrpError(f"path: must be a file name, got {type(path).__name__}")
-    return Path(path)
+    try:
+        name = os.fspath(path)
+    except Exception:  # noqa: BLE001 - whatever a PathLike's __fspath__ raises
+        raise UvrpError(f"path: must be a file name, got a {type(path).__name__} that gives none") from None
+    if not isinstance(name, str):
+        raise UvrpError(f"path: must be a file name in text, got {type(name).__name__}")
+    if "\0" in name:
+        raise UvrpError(f"path: a file name cannot hold a NUL character, got {shown(name)}")
+    try:
+        os.fsencode(name)
+    except UnicodeError:
+        raise UvrpError(f"path: {shown(name)} cannot be a file name here (characters this system cannot encode)") from None
+    return Path(name)
 
 
 class _RepeatedKey(Exception):
@@ -168,8 +183,9 @@ def write_bytes(path: str | os.PathLike[str], data: bytes) -> Path:
 def writable_target(path: Path) -> tuple[Path, int | None]:
     """Where a write to `path` lands (a link's target) and the mode of what is there (None:
     nothing yet); refuses a folder, a read-only file and a link into a missing folder."""
-    target = Path(os.path.realpath(path)) if path.is_symlink() else path
+    target = path
     try:
+        target = Path(os.path.realpath(path)) if path.is_symlink() else path
         mode = target.stat().st_mode
     except FileNotFoundError:
         mode = None

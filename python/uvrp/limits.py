@@ -2,8 +2,9 @@
 the numeric ranges of problem data: `crates/engine/src/problem.rs`)."""
 
 import math
+import operator
 import reprlib
-from numbers import Real
+from numbers import Integral, Real
 from typing import Any
 
 from .errors import UvrpError
@@ -51,11 +52,26 @@ class _Short(reprlib.Repr):
 
 
 def finite(value: Any) -> float | None:
-    """`value` as a finite float, or None if it is not a real number (bools are not) or too big."""
+    """`value` as a finite float, or None if it is not a real number (bools are not) or too big.
+    The float it converts to is what is judged and returned: a subclass whose `__float__`
+    says something else (NaN, or a number out of range) is judged by that, and one whose
+    `__float__` raises is None."""
     if isinstance(value, bool) or not isinstance(value, Real):
         return None
     try:
         number = float(value)
-    except OverflowError:
+    except Exception:  # noqa: BLE001 - OverflowError, or whatever a subclass's __float__ raises
         return None
-    return number if math.isfinite(number) else None
+    return number if type(number) is float and math.isfinite(number) else None
+
+
+def whole(value: Any) -> int | None:
+    """`value` as an int if it is a whole number (an Integral, numpy's too; bools are not), else
+    None. Its `__index__` gives the int that is judged and returned (an int subclass's `__int__`
+    or `__float__` is not asked), and one that raises is None."""
+    if isinstance(value, bool) or not isinstance(value, Integral):
+        return None
+    try:
+        return int.__index__(operator.index(value))
+    except Exception:  # noqa: BLE001 - whatever a subclass's __index__ raises
+        return None

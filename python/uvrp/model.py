@@ -56,7 +56,7 @@ def _frozen(extra: Mapping[str, Any] | None, fields: frozenset[str], where: str 
         raise ProblemError(f"{where}: must be a mapping of extra keys, got {type(extra).__name__}")
     for key in extra:
         if not isinstance(key, str):
-            raise ProblemError(f"{where}: keys must be strings, got {key!r}")
+            raise ProblemError(f"{where}: keys must be strings, got {shown(key)}")
         if key in fields:
             raise ProblemError(f"{where}: {key!r} is a field of its own, not an extra key")
     extra = dict(extra)

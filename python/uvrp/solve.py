@@ -21,6 +21,7 @@ from .engine_solvers import (
 from .callbacks import check_callback, says_stop
 from .errors import UvrpError
 from .evaluation import DEFAULT_MU, check_mu, objective as objective_of
+from .limits import shown
 from .exact import DEFAULT_PARAMS as EXACT_DEFAULTS, solve_exact
 from .model import Problem, check_problem
 from .result import Progress, ProgressCallback, Result, proves_optimal
@@ -126,8 +127,8 @@ def _still_wanted(progress: ProgressCallback | None, run: Any, objective: Any, c
 
 
 def _check_solver(solver: Any) -> None:
-    if solver not in SOLVERS:
-        raise UvrpError(f"solver: unknown solver {solver!r} (known: {', '.join(SOLVERS)})")
+    if not isinstance(solver, str) or solver not in SOLVERS:
+        raise UvrpError(f"solver: unknown solver {shown(solver)} (known: {', '.join(SOLVERS)})")
 
 
 def _check_params(params: Any) -> dict[str, Any]:
@@ -137,5 +138,5 @@ def _check_params(params: Any) -> dict[str, Any]:
         raise UvrpError(f"params: must be a mapping of parameter names to values, got {type(params).__name__}")
     for name in params:
         if not isinstance(name, str):
-            raise UvrpError(f"params: parameter names must be strings, got {name!r}")
+            raise UvrpError(f"params: parameter names must be strings, got {shown(name)}")
     return dict(params)

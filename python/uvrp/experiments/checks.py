@@ -3,43 +3,44 @@
 
 from __future__ import annotations
 
-import math
 from collections.abc import Iterable, Mapping
-from numbers import Integral, Real
 from typing import Any
 
 from ..errors import UvrpError
-from ..limits import MAX_SEED
+from ..generate import MAX_DRONES, MAX_MISSIONS
+from ..limits import MAX_SEED, finite, shown, whole
 from ..solve import SOLVERS
 
 
 
-def _is_int(value: Any) -> bool:
-    return isinstance(value, Integral) and not isinstance(value, bool)
+#: Most worker processes (the command line's own limit).
+MAX_WORKERS = 1024
+#: Most instances, runs or trials one experiment call takes (the command line's own limit): the
+#: task list is built before any work, so a count of 10^9 would fill memory before starting.
+MAX_JOBS = 1_000_000
 
 
-def _is_real(value: Any) -> bool:
-    return isinstance(value, Real) and not isinstance(value, bool)
-
-
-def count(value: Any, name: str) -> int:
-    """A whole number of at least 1 (instances, runs, trials, drones, missions, workers)."""
-    if not _is_int(value) or value < 1:
-        raise UvrpError(f"{name}: must be a whole number of at least 1, got {value!r}")
-    return int(value)
+def count(value: Any, name: str, most: int = MAX_JOBS) -> int:
+    """A whole number in [1, most] (instances, runs, trials, drones, missions, workers)."""
+    number = whole(value)
+    if number is None or not 1 <= number <= most:
+        raise UvrpError(f"{name}: must be a whole number in [1, {most:,}], got {shown(value)}")
+    return number
 
 
 def seed(value: Any, name: str = "seed") -> int:
-    if not _is_int(value) or not 0 <= value <= MAX_SEED:
-        raise UvrpError(f"{name}: must be a whole number in [0, 2**64), got {value!r}")
-    return int(value)
+    number = whole(value)
+    if number is None or not 0 <= number <= MAX_SEED:
+        raise UvrpError(f"{name}: must be a whole number in [0, 2**64), got {shown(value)}")
+    return number
 
 
 def fraction(value: Any, name: str) -> float:
     """A weight such as mu: a finite number in [0, 1]."""
-    if not _is_real(value) or not 0.0 <= value <= 1.0:
-        raise UvrpError(f"{name}: must be a number in [0, 1], got {value!r}")
-    return float(value)
+    number = finite(value)
+    if number is None or not 0.0 <= number <= 1.0:
+        raise UvrpError(f"{name}: must be a number in [0, 1], got {shown(value)}")
+    return number + 0.0
 
 
 def fractions(values: Any, name: str) -> tuple[float, ...]:
@@ -54,8 +55,8 @@ def sizes(values: Any, name: str = "sizes") -> tuple[tuple[int, int], ...]:
     for j, size in enumerate(_non_empty(values, name)):
         pair = _items(size)
         if pair is None or len(pair) != 2:
-            raise UvrpError(f"{name}[{j}]: must be a pair (drones, missions), got {size!r}")
-        out.append((count(pair[0], f"{name}[{j}] drones"), count(pair[1], f"{name}[{j}] missions")))
+            raise UvrpError(f"{name}[{j}]: must be a pair (drones, missions), got {shown(size)}")
+        out.append((count(pair[0], f"{name}[{j}] drones", MAX_DRONES), count(pair[1], f"{name}[{j}] missions", MAX_MISSIONS)))
     return tuple(out)
 
 
@@ -67,17 +68,18 @@ def solvers(values: Any, name: str = "solvers") -> tuple[str, ...]:
 
 
 def solver(value: Any, name: str = "solver") -> str:
-    if value not in SOLVERS:
-        raise UvrpError(f"{name}: unknown solver {value!r} (known: {', '.join(SOLVERS)})")
+    if not isinstance(value, str) or value not in SOLVERS:
+        raise UvrpError(f"{name}: unknown solver {shown(value)} (known: {', '.join(SOLVERS)})")
     return value
 
 
 def time_limit(value: Any, name: str = "time_limit") -> float | None:
     if value is None:
         return None
-    if not _is_real(value) or not 0 < value < math.inf:
-        raise UvrpError(f"{name}: must be a positive number of seconds, got {value!r}")
-    return float(value)
+    seconds = finite(value)
+    if seconds is None or not seconds > 0:
+        raise UvrpError(f"{name}: must be a positive number of seconds, got {shown(value)}")
+    return seconds
 
 
 def _items(values: Any) -> list[Any] | None:
@@ -90,5 +92,5 @@ def _items(values: Any) -> list[Any] | None:
 def _non_empty(values: Any, name: str) -> list[Any]:
     items = _items(values)
     if not items:
-        raise UvrpError(f"{name}: must be a non-empty list, got {values!r}")
+        raise UvrpError(f"{name}: must be a non-empty list, got {shown(values)}")
     return items

@@ -39,7 +39,7 @@ class DaskRunner:
             raise UvrpError(f"--scheduler: expected an address like tcp://HOST:PORT (port 1-65535), "
                             f"got {str(scheduler)[:60]!r}")
         self.scheduler = scheduler
-        self.local_workers = (os.cpu_count() or 1) if local_workers is None else checks.count(local_workers, "workers")
+        self.local_workers = (os.cpu_count() or 1) if local_workers is None else checks.count(local_workers, "workers", checks.MAX_WORKERS)
         self.slots = self.local_workers
 
     def _client(self):

@@ -68,7 +68,7 @@ class ProcessRunner:
 
     def __init__(self, workers: int | None = None) -> None:
         """`workers`: processes to use (None: one per core)."""
-        self.workers = (os.cpu_count() or 1) if workers is None else checks.count(workers, "workers")
+        self.workers = (os.cpu_count() or 1) if workers is None else checks.count(workers, "workers", checks.MAX_WORKERS)
         self.slots = self.workers
 
     def outcomes(self, fn: Callable[[T], R], tasks: Sequence[T]) -> Iterator[Outcome]:

@@ -1,0 +1,85 @@
+"""The edge's converters (`uvrp.limits.finite`, `whole`) and the API arguments they guard:
+a value is judged by what it converts to, so a subclass that lies cannot slip a NaN or an
+out-of-range number past a check, and every refusal is a UvrpError."""
+
+import numpy as np
+import pytest
+
+import uvrp
+from uvrp import UvrpError, generate, solve
+from uvrp.experiments import SerialRunner, pareto, table2
+from uvrp.limits import finite, whole
+
+
+class LyingFloat(float):
+    def __float__(self):
+        return float("nan")
+
+
+class FarFloat(float):
+    def __float__(self):
+        return 5.0
+
+
+class OddInt(int):
+    def __int__(self):
+        return 99
+
+
+def test_converters_judge_what_a_value_converts_to():
+    assert finite(LyingFloat(0.5)) is None and finite(FarFloat(0.5)) == 5.0
+    assert finite(np.float32(0.5)) == 0.5 and finite(True) is None and finite(10**400) is None
+    assert whole(np.int64(7)) == 7 and type(whole(np.int64(7))) is int
+    assert whole(OddInt(0)) == 0 and type(whole(OddInt(0))) is int  # its value, not what __int__ says
+    assert whole(True) is None and whole(1.0) is None and whole("1") is None
+
+
+@pytest.fixture(scope="module")
+def plan():
+    p = generate("paper", drones=3, missions=4, seed=1)
+    return p, solve(p, "random", seed=1).solution
+
+
+@pytest.mark.parametrize("mu", [LyingFloat(0.5), FarFloat(0.5), np.bool_(True), 10**5000], ids=["nan-inside", "far-inside", "numpy-bool", "huge"])
+def test_a_mu_that_converts_to_something_else_is_refused(plan, mu):
+    with pytest.raises(UvrpError, match="mu: must be a number in"):
+        uvrp.evaluate(*plan, mu=mu)
+
+
+def test_numpy_numbers_are_taken_as_the_numbers_they_are():
+    p = generate(seed=np.int64(1), drones=np.int64(2), missions=2, min_depot_separation=np.float32(0.5))
+    assert p.extra["generator"] == {"preset": "paper", "seed": 1, "min_depot_separation": 0.5}
+    assert type(p.extra["generator"]["seed"]) is int
+
+
+@pytest.mark.parametrize("call, message", [
+    (lambda: table2.run(10**9, [(2, 2)], runner=SerialRunner()), r"instances: must be a whole number in \[1, 1,000,000\]"),
+    (lambda: pareto.run(10**9, drones=2, missions=2), "runs: must be a whole number"),
+    (lambda: table2.run(1, [(10**6, 2)], runner=SerialRunner()), r"sizes\[0\] drones: must be a whole number in \[1, 10,000\]"),
+    (lambda: uvrp.solve(generate(drones=2, missions=2), np.array(["a", "b"])), "solver: unknown solver"),
+    (lambda: uvrp.default_params(np.array(["a", "b"])), "solver: unknown solver"),
+    (lambda: generate(np.array(["a", "b"])), "preset: unknown preset"),
+    (lambda: generate(10**5000), "preset: unknown preset an integer of about"),
+    (lambda: uvrp.bounds.lower_bound(generate(drones=2, missions=2), relax=10**5000), "relax: must be True or False"),
+])
+def test_hostile_api_arguments_are_one_line_errors_before_any_work(call, message):
+    with pytest.raises(UvrpError, match=message):
+        call()
+
+
+class BytesPath:
+    def __fspath__(self):
+        return b"/tmp/x"
+
+
+@pytest.mark.parametrize("name, message", [
+    ("a\0b", "cannot hold a NUL"),
+    ("/tmp/\ud800.json", "cannot be a file name here"),
+    (BytesPath(), "file name in text"),
+    ("/tmp/" + "a" * 300, "File name too long"),
+])
+def test_names_no_file_can_have_are_one_line_errors(tmp_path, plan, name, message):
+    with pytest.raises(UvrpError, match=message):
+        uvrp.read_problem(name)
+    with pytest.raises(UvrpError, match=message):
+        uvrp.write_problem(name, plan[0])
