@@ -6,6 +6,9 @@ import numpy as np
 import pytest
 
 import uvrp
+import uvrp.plotting
+import uvrp.schedule
+import uvrp.viewer
 from uvrp import UvrpError, generate, solve
 from uvrp.experiments import SerialRunner, pareto, table2
 from uvrp.limits import finite, whole
@@ -83,3 +86,37 @@ def test_names_no_file_can_have_are_one_line_errors(tmp_path, plan, name, messag
         uvrp.read_problem(name)
     with pytest.raises(UvrpError, match=message):
         uvrp.write_problem(name, plan[0])
+
+
+def _other_timeline():
+    p = generate("paper", drones=3, missions=4, seed=2)
+    return uvrp.schedule.predict(p, solve(p, "random", seed=1).solution)
+
+
+@pytest.mark.parametrize("call, message", [
+    (lambda p, s: s.check(None), "problem: must be a uvrp.Problem"),
+    (lambda p, s: uvrp.schedule.predict(s, p), "problem: must be a uvrp.Problem"),
+    (lambda p, s: uvrp.schedule.queues(p, None), "solution: must be a uvrp.Solution"),
+    (lambda p, s: uvrp.viewer.predicted_log(None, s), "problem: must be"),
+    (lambda p, s: uvrp.viewer.predicted_log(p, s, rate_hz=float("nan")), "rate_hz: must be"),
+    (lambda p, s: uvrp.plotting.timeline_image(p, None), "solution: must be"),
+    (lambda p, s: uvrp.plotting.timeline_bars(None), "timeline: must be"),
+    (lambda p, s: uvrp.plotting.routes_image(p, s, timeline=_other_timeline()), "timeline: is not this plan's"),
+    (lambda p, s: uvrp.plotting.timeline_image(p, s, fmt="foo"), "format: must be one of"),
+    (lambda p, s: uvrp.plotting.routes_figure(p, s, None), "path: must be a file name"),
+    (lambda p, s: uvrp.plotting.plot_plan(p, s, None), "path: must be a file name"),
+    (lambda p, s: uvrp.schedule.execute(p, s, None, max_events="x"), "max_events: must be"),
+])
+def test_everything_that_takes_a_plan_checks_it(plan, call, message):
+    with pytest.raises(UvrpError, match=message):
+        call(*plan)
+
+
+def test_the_simulator_checks_its_plan_and_config(plan):
+    from uvrp.sim import simulate
+
+    for args, kwargs, message in [((None, plan[1]), {}, "problem: must be"), ((plan[0], None), {}, "solution: must be"),
+                                  (plan, {"config": None}, "config: must be a uvrp.sim.SimConfig"),
+                                  (plan, {"progress": 5}, "progress: must be a function")]:
+        with pytest.raises(UvrpError, match=message):
+            simulate(*args, **kwargs)

@@ -33,7 +33,7 @@ MAX_FILE_BYTES = 64_000_000
 def read_text(path: str | os.PathLike[str]) -> str:
     """A UTF-8 text file's contents, at most `MAX_FILE_BYTES` (so /dev/zero or a huge file cannot
     fill memory); one-line errors for a missing file, a folder, or bytes that are not text."""
-    path = _path(path)
+    path = as_path(path)
     try:
         with open(path, "rb") as f:
             raw = f.read(MAX_FILE_BYTES + 1)
@@ -52,7 +52,7 @@ def load_json(path: str | os.PathLike[str], err: type[UvrpError] = UvrpError) ->
     """Reads a JSON file that is strict JSON (no NaN or Infinity, which Python's parser would
     accept; no key twice in one object, where it would keep the last silently) and sane: nested
     at most `MAX_DEPTH` deep, every number a finite float."""
-    path = _path(path)
+    path = as_path(path)
     text = read_text(path)
     try:
         # The C parser guards its own recursion (RecursionError), so depth is checked after it.
@@ -71,7 +71,7 @@ def load_json(path: str | os.PathLike[str], err: type[UvrpError] = UvrpError) ->
     return data
 
 
-def _path(path: Any) -> Path:
+def as_path(path: Any) -> Path:
     """A file name as a Path, or a one-line error for what no file can be called: not text (a
     `bytes` name too), a NUL character, or characters this system cannot encode."""
     if isinstance(path, bool) or not isinstance(path, (str, os.PathLike)):
@@ -165,7 +165,7 @@ def write_bytes(path: str | os.PathLike[str], data: bytes) -> Path:
     /dev/null or /dev/stdout, a FIFO) is written into directly, since it cannot be replaced.
     What it refuses is refused by `check_writable` too, before any work.
     """
-    path = _path(path)
+    path = as_path(path)
     target, mode = writable_target(path)
     try:
         if mode is not None and not stat.S_ISREG(mode):
@@ -205,7 +205,7 @@ def check_writable(path: str | os.PathLike[str], option: str) -> None:
     """Refuses now, before the work whose result goes there, what writing `path` would refuse
     at the end: a folder, a read-only file, a link into a missing folder, or a place under a
     file. The message starts with `option`."""
-    path = _path(path)
+    path = as_path(path)
     try:
         if str(path) == "":
             raise UvrpError("an empty name")

@@ -37,6 +37,14 @@ def check_solution(value: Any, where: str = "solution") -> Solution:
     return value
 
 
+def check_plan(problem: Any, solution: Any) -> None:
+    """`problem` a Problem, `solution` a Solution, and the one a plan for the other; else the
+    error naming which (the entry check of everything that takes a plan)."""
+    check_problem(problem)
+    check_solution(solution)
+    solution.check(problem)
+
+
 def _known(item: Any, changes: Mapping[str, Any], error: type[Exception]) -> None:
     fields = [f.name for f in dataclasses.fields(item) if f.init]
     for name in changes:
@@ -221,6 +229,7 @@ class Solution:
 
     def check(self, problem: Problem) -> None:
         """Raises `SolutionError` naming the mission if this does not solve `problem`."""
+        check_problem(problem)
         try:
             _engine.check_solution(problem.engine, list(self.order), [list(g) for g in self.drones])
         except (ValueError, OverflowError, TypeError) as e:

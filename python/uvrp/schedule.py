@@ -21,7 +21,9 @@ from collections.abc import Sequence
 from dataclasses import dataclass, field
 from typing import Protocol
 
-from .model import Problem, Solution
+from .errors import UvrpError
+from .limits import shown, whole
+from .model import Problem, Solution, check_plan
 
 Point = tuple[float, float]
 
@@ -99,7 +101,7 @@ class Timeline:
 
 def queues(problem: Problem, solution: Solution) -> list[list[int]]:
     """Each drone's missions, in the order of `solution.order`."""
-    solution.check(problem)
+    check_plan(problem, solution)
     q: list[list[int]] = [[] for _ in range(problem.num_drones)]
     for i in solution.order:
         for k in solution.drones[i]:
@@ -265,6 +267,8 @@ class IdealBackend:
 def execute(problem: Problem, solution: Solution, backend: Backend, max_events: int | None = None) -> Scheduler:
     """Runs the plan on `backend` until every drone has landed; returns the scheduler (its
     `timeline()` and `events`)."""
+    if max_events is not None and (whole(max_events) is None or whole(max_events) < 1):
+        raise UvrpError(f"max_events: must be a whole number of at least 1 or None, got {shown(max_events)}")
     s = Scheduler(problem, solution, backend)
     s.start()
     steps = 0
@@ -272,12 +276,13 @@ def execute(problem: Problem, solution: Solution, backend: Backend, max_events: 
         s.finished(backend.advance())
         steps += 1
         if max_events is not None and steps > max_events:
-            raise RuntimeError("the schedule did not finish: a backend stopped reporting progress")
+            raise UvrpError(f"the schedule did not finish within {max_events:,} events: its backend stopped reporting progress")
     return s
 
 
 def predict(problem: Problem, solution: Solution) -> Timeline:
     """The ideal timeline of a plan: what a perfect swarm would do."""
+    check_plan(problem, solution)
     backend = IdealBackend(problem.speed, [d.depot for d in problem.drones])
     bound = 10 * (problem.num_missions * (problem.num_drones + 3) + problem.num_drones) + 10
     return execute(problem, solution, backend, max_events=bound).timeline()

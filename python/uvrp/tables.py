@@ -14,7 +14,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from .io import check_writable, json_text, write_bytes
+from .io import as_path, check_writable, json_text, write_bytes
 from .stats import mean_ci
 
 METRICS = ("time", "distance", "cost")
@@ -45,7 +45,7 @@ def write_files(directory: str | Path, files: Mapping[str, bytes | str]) -> list
     """Writes already rendered files into `directory`, each atomically, in the given order; all
     are checked first, so one that cannot be written (a folder or a read-only file in its place)
     stops them all before any is."""
-    d = Path(directory)
+    d = as_path(directory)
     for name in files:
         check_writable(d / name, "-o")
     return [write_bytes(d / name, data.encode("utf-8") if isinstance(data, str) else data)

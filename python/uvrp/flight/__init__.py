@@ -14,7 +14,7 @@ from collections.abc import Callable
 from dataclasses import dataclass, replace
 from pathlib import Path
 
-from ..model import Problem, Solution
+from ..model import Problem, Solution, check_plan
 from ..sim import SimConfig, SimReport, simulate
 from ..sim import crazyflie as cf_params
 from ..sim.config import ALTITUDE_M, MARGIN_M, SETTLE_S
@@ -57,7 +57,7 @@ def fly(problem: Problem, solution: Solution, fleet: Fleet, *, dry_run: bool = F
     KeyboardInterrupt."""
     cfg = config or flight_config()
     air = cfg.airspace()
-    solution.check(problem)
+    check_plan(problem, solution)
     fence = Fence.around(problem, air.cruise_m + air.clearance_m)
     if dry_run:
         world = DryRunWorld(fleet, problem, cfg.dt, fence, cf_params.RADIUS_M)

@@ -6,7 +6,7 @@ from __future__ import annotations
 import io
 from pathlib import Path
 
-from ..io import write_bytes
+from ..io import as_path, write_bytes
 
 
 def pyplot():
@@ -40,4 +40,5 @@ def save(data: bytes, path: str | Path) -> Path:
 
 
 def image_format(path: str | Path) -> str:
-    return Path(path).suffix.lstrip(".").lower() or "png"
+    """The format a figure's file name asks for (png without a suffix)."""
+    return as_path(path).suffix.lstrip(".").lower() or "png"

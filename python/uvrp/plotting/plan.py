@@ -10,7 +10,9 @@ from __future__ import annotations
 from dataclasses import dataclass
 from pathlib import Path
 
-from ..model import Problem, Solution
+from ..errors import UvrpError
+from ..limits import shown
+from ..model import Problem, Solution, check_plan
 from ..schedule import Timeline, predict
 from ..tables import write_files
 from ._io import image_format, pyplot, render, save
@@ -51,8 +53,35 @@ class Bar:
     end_s: float
 
 
+def _timeline_of(problem: Problem, solution: Solution, timeline: Timeline | None) -> Timeline:
+    """`timeline` if it is this plan's (its missions, drones and groups), else an error; its
+    prediction if None. A timeline of another plan would be drawn as this one's."""
+    check_plan(problem, solution)
+    if timeline is None:
+        return predict(problem, solution)
+    if not isinstance(timeline, Timeline):
+        raise UvrpError(f"timeline: must be a uvrp.schedule.Timeline or None, got {type(timeline).__name__}")
+    n, m = problem.num_drones, problem.num_missions
+    fits = len(timeline.mission_start) == m and len(timeline.drone_finish) == n and all(
+        0 <= leg.drone < n and (leg.mission is None or (0 <= leg.mission < m and leg.drone in solution.drones[leg.mission]))
+        for leg in timeline.legs)
+    if not fits:
+        raise UvrpError("timeline: is not this plan's (its missions, drones or groups differ); leave it out to predict it")
+    return timeline
+
+
+def checked_format(fmt: object) -> str:
+    """An image format matplotlib writes (png, svg, pdf, ...), named by its suffix."""
+    known = ("png", "svg", "pdf", "jpg", "jpeg", "eps", "ps", "tif", "tiff", "webp")
+    if not isinstance(fmt, str) or fmt.lower() not in known:
+        raise UvrpError(f"format: must be one of {', '.join(known)}, got {shown(fmt)}")
+    return fmt.lower()
+
+
 def timeline_bars(timeline: Timeline) -> list[Bar]:
     """The bars the timeline figure draws, straight from the scheduler's legs."""
+    if not isinstance(timeline, Timeline):
+        raise UvrpError(f"timeline: must be a uvrp.schedule.Timeline, got {type(timeline).__name__}")
     return [Bar(leg.drone, leg.kind, leg.mission, leg.t0, leg.t1) for leg in timeline.legs if leg.t1 > leg.t0]
 
 
@@ -61,8 +90,9 @@ def timeline_bars(timeline: Timeline) -> list[Bar]:
 def timeline_image(problem: Problem, solution: Solution, timeline: Timeline | None = None,
                    fmt: str = "png") -> bytes:
     """The timeline figure, rendered."""
+    tl = _timeline_of(problem, solution, timeline)
+    fmt = checked_format(fmt)
     plt = pyplot()
-    tl = timeline or predict(problem, solution)
     n = problem.num_drones
     bars = timeline_bars(tl)
     fig, ax = plt.subplots(figsize=(11, min(MAX_TIMELINE_HEIGHT_IN, 1.2 + 0.55 * n)), dpi=110)
@@ -129,7 +159,8 @@ def _kinds_legend(ax, bars: list[Bar]) -> None:
 
 
 def timeline_figure(problem: Problem, solution: Solution, path: str | Path, timeline: Timeline | None = None) -> Path:
-    return save(timeline_image(problem, solution, timeline, image_format(path)), path)
+    fmt = checked_format(image_format(path))
+    return save(timeline_image(problem, solution, timeline, fmt), path)
 
 
 # -- routes --------------------------------------------------------------------------------------
@@ -137,8 +168,9 @@ def timeline_figure(problem: Problem, solution: Solution, path: str | Path, time
 def routes_image(problem: Problem, solution: Solution, timeline: Timeline | None = None,
                  fmt: str = "png") -> bytes:
     """The routes figure, rendered."""
+    tl = _timeline_of(problem, solution, timeline)
+    fmt = checked_format(fmt)
     plt = pyplot()
-    tl = timeline or predict(problem, solution)
     colours = drone_colours(problem.num_drones)
     fig, ax = plt.subplots(figsize=(8, 7.5), dpi=110)
     bounds = _map_bounds(problem)
@@ -227,7 +259,8 @@ def _routes_legend(ax, n: int, colours: list) -> None:
 
 
 def routes_figure(problem: Problem, solution: Solution, path: str | Path, timeline: Timeline | None = None) -> Path:
-    return save(routes_image(problem, solution, timeline, image_format(path)), path)
+    fmt = checked_format(image_format(path))
+    return save(routes_image(problem, solution, timeline, fmt), path)
 
 
 # -- both ----------------------------------------------------------------------------------------

@@ -16,7 +16,8 @@ from ..evaluation import evaluate
 from ..generate import check_int
 from ..io import problem_to_dict, write_json
 from ..limits import MAX_SEED
-from ..model import Problem, Solution
+from ..callbacks import check_callback
+from ..model import Problem, Solution, check_plan
 from .config import MAX_SIM_TIME_S, SimConfig
 from .flight import fly
 from .jams import summary as jam_summary
@@ -118,7 +119,10 @@ def simulate(problem: Problem, solution: Solution, config: SimConfig = SimConfig
     `progress(simulated_s, predicted_s)` is called about once per simulated second. `world`:
     fly in this world instead (`uvrp.flight`: real Crazyflies, or a dry run)."""
     check_int("seed", seed, 0, MAX_SEED)
-    solution.check(problem)
+    check_plan(problem, solution)
+    if not isinstance(config, SimConfig):
+        raise UvrpError(f"config: must be a uvrp.sim.SimConfig, got {type(config).__name__}")
+    check_callback(progress, "progress")
     problem = config.flown(problem)
     check_conditions(problem, config.airspace())
     predicted = evaluate(problem, solution).objective
