@@ -3,6 +3,8 @@ paper's random-assignment baseline lands on the RA rows of its SAGA-vs-RA table.
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from .errors import UvrpError
@@ -88,16 +90,27 @@ def _spread(depots: np.ndarray, separation: float, side: float, seed: int) -> np
     if len(depots) * np.pi * (separation / 2) ** 2 > (side + separation) ** 2:
         raise _cannot_spread(len(depots), separation, side)
     rng = np.random.Generator(np.random.PCG64([seed, 1]))
-    placed = np.empty((0, 2))
+    # Placed depots by grid cell of one separation: only the 3 x 3 cells around a point can
+    # hold one closer than that (comparing with all of them took 36 s at 10,000 depots).
+    cells: dict[tuple[int, int], list[tuple[float, float]]] = {}
+
+    def clear(x: float, y: float) -> bool:
+        cx, cy = math.floor(x / separation), math.floor(y / separation)
+        return all(math.hypot(qx - x, qy - y) >= separation
+                   for dx in (-1, 0, 1) for dy in (-1, 0, 1) for qx, qy in cells.get((cx + dx, cy + dy), ()))
+
+    placed = []
     for p in depots:
+        x, y = float(p[0]), float(p[1])
         for _ in range(SPREAD_TRIES):
-            if len(placed) == 0 or np.hypot(*(placed - p).T).min() >= separation:
+            if clear(x, y):
                 break
-            p = np.round(rng.uniform(0.0, side, size=2), COORDINATE_DECIMALS)
+            x, y = (float(v) for v in np.round(rng.uniform(0.0, side, size=2), COORDINATE_DECIMALS))
         else:
             raise _cannot_spread(len(depots), separation, side)
-        placed = np.vstack([placed, p])
-    return placed
+        placed.append((x, y))
+        cells.setdefault((math.floor(x / separation), math.floor(y / separation)), []).append((x, y))
+    return np.array(placed, dtype=float).reshape(-1, 2)
 
 
 def _cannot_spread(n: int, separation: float, side: float) -> UvrpError:
