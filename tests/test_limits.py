@@ -8,6 +8,7 @@ import pytest
 import uvrp
 import uvrp.plotting
 import uvrp.schedule
+import uvrp.bounds
 import uvrp.viewer
 from uvrp import UvrpError, generate, solve
 from uvrp.experiments import SerialRunner, pareto, table2
@@ -120,3 +121,27 @@ def test_the_simulator_checks_its_plan_and_config(plan):
                                   (plan, {"progress": 5}, "progress: must be a function")]:
         with pytest.raises(UvrpError, match=message):
             simulate(*args, **kwargs)
+
+
+@pytest.mark.parametrize("call, message", [
+    (lambda: uvrp.Drone({1: 2, 3: 4}), "depot: must be a pair"),
+    (lambda: uvrp.Drone({1.0, 2.0}), "depot: must be a pair"),
+    (lambda: uvrp.Solution({2, 0, 1}, [[0], [0], [0]]), "order: must be a sequence"),
+    (lambda: uvrp.bounds.lower_bound(generate(drones=2, missions=2)).gap(float("nan")), "cost: must be a finite"),
+    (lambda: uvrp.viewer.replay_html({}, title=None), "title: must be text"),
+    (lambda: table2.run(1, [(2, 2)], runner=SerialRunner(), resume="no"), "resume: must be True or False"),
+])
+def test_unordered_or_odd_values_are_refused(call, message):
+    with pytest.raises(UvrpError, match=message):
+        call()
+
+
+def test_the_demo_checks_its_folder_before_any_work(tmp_path):
+    import uvrp.demo
+
+    (tmp_path / "replay.html").mkdir()
+    with pytest.raises(UvrpError, match="replay.html: is a directory"):
+        uvrp.demo.run(tmp_path, drones=2, missions=2, simulate=False, quiet=True)
+    assert [f.name for f in tmp_path.iterdir()] == ["replay.html"]
+    with pytest.raises(UvrpError, match="simulate: must be True or False"):
+        uvrp.demo.run(tmp_path / "x", drones=2, missions=2, simulate=1, quiet=True)

@@ -14,11 +14,13 @@ import time
 from collections.abc import Callable
 from dataclasses import dataclass
 
+import numpy as np
+
 from . import _engine, relaxation
 from .callbacks import check_callback, says_stop
 from .errors import UvrpError
 from .evaluation import DEFAULT_MU, check_mu
-from .limits import check_seconds, shown
+from .limits import check_seconds, finite, shown
 from .model import Problem, check_problem
 
 
@@ -40,6 +42,10 @@ class LowerBound:
 
     def gap(self, cost: float) -> float:
         """Relative gap `(J - bound) / J` of a plan costing `cost` (0 means proven optimal)."""
+        number = finite(cost)
+        if number is None or number < 0.0:
+            raise UvrpError(f"cost: must be a finite number at least 0, got {shown(cost)}")
+        cost = number
         if cost <= 0.0:
             return 0.0
         return max(0.0, (cost - self.cost) / cost)
@@ -61,6 +67,8 @@ def lower_bound(problem: Problem, mu: float = DEFAULT_MU, time_limit: float | No
     mu = check_mu(mu)
     if time_limit is not None:
         time_limit = check_seconds("time_limit", time_limit)
+    if isinstance(relax, np.bool_):
+        relax = bool(relax)
     if not isinstance(relax, bool):
         raise UvrpError(f"relax: must be True or False, got {shown(relax)}")
     started = time.monotonic()

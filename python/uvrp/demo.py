@@ -12,9 +12,12 @@ from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 
+from .callbacks import check_callback
+from .errors import UvrpError
 from .evaluation import DEFAULT_MU
 from .generate import generate
-from .io import write_problem, write_solution, write_text
+from .io import as_path, check_writable, write_problem, write_solution, write_text
+from .limits import shown
 from .model import Problem
 from .progress import SimBar, SolverBar, bar
 from .solve import DEFAULT_SOLVER, Result, solve
@@ -66,7 +69,17 @@ def run(
     simulate: bool = True,
     echo: Callable[[str], None] = print,
 ) -> DemoResult:
-    out = Path(output_dir)
+    out = as_path(output_dir)
+    for name, value in (("quiet", quiet), ("simulate", simulate)):
+        if not isinstance(value, bool):
+            raise UvrpError(f"{name}: must be True or False, got {shown(value)}")
+    check_callback(echo, "echo")
+    if echo is None:
+        raise UvrpError("echo: must be a function")
+    if out.exists() and not out.is_dir():
+        raise UvrpError(f"{out}: exists and is not a folder")
+    for name in OUTPUT_FILES:  # before the solves: a file that cannot be written stops them all
+        check_writable(out / name, "output_dir")
     # Depots apart so that the swarm can take off safely in the simulation.
     problem = generate("paper", drones, missions, seed, min_depot_separation=DEPOT_SEPARATION_M)
     say = (lambda s: None) if quiet else echo

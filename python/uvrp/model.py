@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import dataclasses
 import json
-from collections.abc import Iterable, Mapping, Sequence
+from collections.abc import Iterable, Mapping, Sequence, Set
 from dataclasses import dataclass, field
 from types import MappingProxyType
 from typing import Any
@@ -86,6 +86,8 @@ def _float(value: Any, where: str) -> float:
 
 
 def _point(value: Sequence[float], where: str) -> Point:
+    if isinstance(value, (Set, Mapping)):  # unordered: which number is x would be chance
+        raise ProblemError(f"{where}: must be a pair (x, y) of numbers, got a {type(value).__name__}")
     try:
         x, y = value
     except (TypeError, ValueError):
@@ -109,6 +111,8 @@ def _index(value: Any, where: str) -> int:
 def _indices(values: Any, *where: Any) -> tuple[int, ...]:
     """`values` as a tuple of indices; the message, naming the first bad one (`where[0][1]...`),
     is only written for a bad one (writing one for each took longer than the plan's check)."""
+    if isinstance(values, (Set, Mapping)) and where == ("order",):  # an order must be in order
+        raise SolutionError(f"order: must be a sequence of indices, got a {type(values).__name__}")
     out = tuple(values)
     if all(type(i) is int and 0 <= i < INDEX_LIMIT for i in out):
         return out

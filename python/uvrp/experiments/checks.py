@@ -28,6 +28,13 @@ def count(value: Any, name: str, most: int = MAX_JOBS) -> int:
     return number
 
 
+def flag(value: Any, name: str) -> bool:
+    """True or False itself (a string such as "no" is not False)."""
+    if not isinstance(value, bool):
+        raise UvrpError(f"{name}: must be True or False, got {shown(value)}")
+    return value
+
+
 def seed(value: Any, name: str = "seed") -> int:
     number = whole(value)
     if number is None or not 0 <= number <= MAX_SEED:

@@ -73,6 +73,7 @@ def run(
     resume: bool = False,
 ) -> Pareto:
     runs, mus, solvers = checks.count(runs, "runs"), checks.fractions(mus, "mus"), checks.solvers(solvers)
+    resume = checks.flag(resume, "resume")
     drones, missions = checks.count(drones, "drones", checks.MAX_DRONES), checks.count(missions, "missions", checks.MAX_MISSIONS)
     instance_seed, seed = checks.seed(instance_seed, "instance_seed"), checks.seed(seed)
     generate("paper", drones, missions, instance_seed)  # refuse what the generator refuses before starting workers

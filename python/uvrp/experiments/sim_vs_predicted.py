@@ -174,7 +174,7 @@ def run(
 ) -> SimVsPredicted:
     """`sim`: `SimConfig` fields to change for every trial (the defaults otherwise)."""
     trials, sizes = checks.count(trials, "trials"), checks.sizes(sizes)
-    instances = checks.count(instances, "instances")
+    instances, resume = checks.count(instances, "instances"), checks.flag(resume, "resume")
     solver, seed = checks.solver(solver), checks.seed(seed)
     changes = sim_changes(sim)
     for n, m in sizes:  # refuse what cannot be flown before the workers start

@@ -89,7 +89,7 @@ def run(
     journal: str | Path | None = None,
     resume: bool = False,
 ) -> Table2:
-    instances = checks.count(instances, "instances")
+    instances, resume = checks.count(instances, "instances"), checks.flag(resume, "resume")
     sizes = checks.sizes(sizes)
     seed, mu = checks.seed(seed), checks.fraction(mu, "mu")
     solvers = checks.solvers(solvers)

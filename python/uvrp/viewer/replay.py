@@ -109,6 +109,8 @@ def _frame(t: float, tracks: list[_Track]) -> dict[str, Any]:
 
 def replay_html(log: dict[str, Any], title: str = "uvrp replay") -> str:
     """The page for a log; a damaged log raises `UvrpError` naming the field."""
+    if not isinstance(title, str):
+        raise UvrpError(f"title: must be text, got {type(title).__name__}")
     data = json.dumps(scene(log), separators=(",", ":"), allow_nan=False)
     data = data.replace("<", "\\u003c")  # "<" occurs only inside strings: no "</script>" or "<!--" in the page
     template = resources.files(__package__).joinpath("replay.html").read_text(encoding="utf-8")
