@@ -103,7 +103,7 @@ def _other_timeline():
     (lambda p, s: uvrp.plotting.timeline_image(p, None), "solution: must be"),
     (lambda p, s: uvrp.plotting.timeline_bars(None), "timeline: must be"),
     (lambda p, s: uvrp.plotting.routes_image(p, s, timeline=_other_timeline()), "timeline: is not this plan's"),
-    (lambda p, s: uvrp.plotting.timeline_image(p, s, fmt="foo"), "format: must be one of"),
+    (lambda p, s: uvrp.plotting.timeline_image(p, s, fmt="foo"), "fmt: an image format matplotlib writes"),
     (lambda p, s: uvrp.plotting.routes_figure(p, s, None), "path: must be a file name"),
     (lambda p, s: uvrp.plotting.plot_plan(p, s, None), "path: must be a file name"),
     (lambda p, s: uvrp.schedule.execute(p, s, None, max_events="x"), "max_events: must be"),
@@ -145,3 +145,17 @@ def test_the_demo_checks_its_folder_before_any_work(tmp_path):
     assert [f.name for f in tmp_path.iterdir()] == ["replay.html"]
     with pytest.raises(UvrpError, match="simulate: must be True or False"):
         uvrp.demo.run(tmp_path / "x", drones=2, missions=2, simulate=1, quiet=True)
+
+
+def test_a_tiny_depot_separation_is_a_separation_like_any_other():
+    # The spreading grid's cells divided by it: 1e-310 overflowed to an infinite cell number.
+    for separation in (1e-310, 5e-324):
+        assert generate(drones=3, missions=4, seed=1, min_depot_separation=separation) == generate(drones=3, missions=4, seed=1)
+
+
+def test_numpy_bools_are_switches():
+    from uvrp.experiments import checks
+
+    assert checks.flag(np.bool_(False), "resume") is False
+    with pytest.raises(UvrpError, match="resume: must be True or False"):
+        checks.flag(1, "resume")

@@ -14,13 +14,11 @@ import time
 from collections.abc import Callable
 from dataclasses import dataclass
 
-import numpy as np
-
 from . import _engine, relaxation
 from .callbacks import check_callback, says_stop
 from .errors import UvrpError
 from .evaluation import DEFAULT_MU, check_mu
-from .limits import check_seconds, finite, shown
+from .limits import check_seconds, finite, flag, shown
 from .model import Problem, check_problem
 
 
@@ -67,10 +65,10 @@ def lower_bound(problem: Problem, mu: float = DEFAULT_MU, time_limit: float | No
     mu = check_mu(mu)
     if time_limit is not None:
         time_limit = check_seconds("time_limit", time_limit)
-    if isinstance(relax, np.bool_):
-        relax = bool(relax)
-    if not isinstance(relax, bool):
+    switch = flag(relax)
+    if switch is None:
         raise UvrpError(f"relax: must be True or False, got {shown(relax)}")
+    relax = switch
     started = time.monotonic()
     distance, time_bound = _engine_bounds(problem, time_limit, proceed)
     bound = LowerBound(distance, time_bound, mu)

@@ -17,7 +17,7 @@ from .errors import UvrpError
 from .evaluation import DEFAULT_MU
 from .generate import generate
 from .io import as_path, check_writable, write_problem, write_solution, write_text
-from .limits import shown
+from .limits import flag, shown
 from .model import Problem
 from .progress import SimBar, SolverBar, bar
 from .solve import DEFAULT_SOLVER, Result, solve
@@ -70,16 +70,19 @@ def run(
     echo: Callable[[str], None] = print,
 ) -> DemoResult:
     out = as_path(output_dir)
-    for name, value in (("quiet", quiet), ("simulate", simulate)):
-        if not isinstance(value, bool):
+    switches = [flag(quiet), flag(simulate)]
+    for name, value, switch in (("quiet", quiet, switches[0]), ("simulate", simulate, switches[1])):
+        if switch is None:
             raise UvrpError(f"{name}: must be True or False, got {shown(value)}")
+    quiet, simulate = switches
     check_callback(echo, "echo")
-    if echo is None:
-        raise UvrpError("echo: must be a function")
+    if echo is None and not quiet:
+        raise UvrpError("echo: must be a function when not quiet")
     if out.exists() and not out.is_dir():
         raise UvrpError(f"{out}: exists and is not a folder")
     for name in OUTPUT_FILES:  # before the solves: a file that cannot be written stops them all
-        check_writable(out / name, "output_dir")
+        if simulate or not name.startswith("simulation-"):
+            check_writable(out / name, "output_dir")
     # Depots apart so that the swarm can take off safely in the simulation.
     problem = generate("paper", drones, missions, seed, min_depot_separation=DEPOT_SEPARATION_M)
     say = (lambda s: None) if quiet else echo

@@ -42,7 +42,8 @@ def generate(preset: str = "paper", drones: int = 4, missions: int = 60, seed: i
     if separation is None or not 0.0 <= separation <= PAPER_WORKSPACE_M * 2:
         raise UvrpError(f"min_depot_separation: must be a distance in [0, {PAPER_WORKSPACE_M * 2:g}] m, "
                         f"got {shown(min_depot_separation)}")
-    min_depot_separation = separation
+    if type(min_depot_separation) not in (int, float):
+        min_depot_separation = separation  # as the file writes it (a numpy float would not be)
     rng = np.random.Generator(np.random.PCG64(seed))
     side = PAPER_WORKSPACE_M
     depots = rng.uniform(0.0, side, size=(drones, 2))
@@ -90,26 +91,31 @@ def _spread(depots: np.ndarray, separation: float, side: float, seed: int) -> np
     if len(depots) * np.pi * (separation / 2) ** 2 > (side + separation) ** 2:
         raise _cannot_spread(len(depots), separation, side)
     rng = np.random.Generator(np.random.PCG64([seed, 1]))
-    # Placed depots by grid cell of one separation: only the 3 x 3 cells around a point can
-    # hold one closer than that (comparing with all of them took 36 s at 10,000 depots).
-    cells: dict[tuple[int, int], list[tuple[float, float]]] = {}
+    # Placed depots by grid cell: only the 3 x 3 cells around a point can hold one closer than
+    # a separation (comparing with all of them took 36 s at 10,000 depots). A cell is at least
+    # a separation wide, and no narrower than a millimetre, so a tiny separation cannot make
+    # the cell numbers overflow. The test itself is the one before, on the nearby depots only.
+    cell = max(separation, 1e-3)
+    cells: dict[tuple[int, int], list[np.ndarray]] = {}
 
-    def clear(x: float, y: float) -> bool:
-        cx, cy = math.floor(x / separation), math.floor(y / separation)
-        return all(math.hypot(qx - x, qy - y) >= separation
-                   for dx in (-1, 0, 1) for dy in (-1, 0, 1) for qx, qy in cells.get((cx + dx, cy + dy), ()))
+    def key(p: np.ndarray) -> tuple[int, int]:
+        return math.floor(p[0] / cell), math.floor(p[1] / cell)
+
+    def clear(p: np.ndarray) -> bool:
+        cx, cy = key(p)
+        near = [q for dx in (-1, 0, 1) for dy in (-1, 0, 1) for q in cells.get((cx + dx, cy + dy), ())]
+        return not near or bool(np.hypot(*(np.array(near) - p).T).min() >= separation)
 
     placed = []
     for p in depots:
-        x, y = float(p[0]), float(p[1])
         for _ in range(SPREAD_TRIES):
-            if clear(x, y):
+            if clear(p):
                 break
-            x, y = (float(v) for v in np.round(rng.uniform(0.0, side, size=2), COORDINATE_DECIMALS))
+            p = np.round(rng.uniform(0.0, side, size=2), COORDINATE_DECIMALS)
         else:
             raise _cannot_spread(len(depots), separation, side)
-        placed.append((x, y))
-        cells.setdefault((math.floor(x / separation), math.floor(y / separation)), []).append((x, y))
+        placed.append(p)
+        cells.setdefault(key(p), []).append(p)
     return np.array(placed, dtype=float).reshape(-1, 2)
 
 

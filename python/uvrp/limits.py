@@ -65,6 +65,14 @@ def finite(value: Any) -> float | None:
     return number if type(number) is float and math.isfinite(number) else None
 
 
+def flag(value: Any) -> bool | None:
+    """`value` as a bool if it is True or False (numpy's too), else None: a string such as
+    "no", or 1, is not a switch."""
+    if isinstance(value, bool) or type(value).__name__ == "bool_":
+        return bool(value)
+    return None
+
+
 def whole(value: Any) -> int | None:
     """`value` as an int if it is a whole number (an Integral, numpy's too; bools are not), else
     None. Its `__index__` gives the int that is judged and returned (an int subclass's `__int__`

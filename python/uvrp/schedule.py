@@ -276,7 +276,7 @@ def execute(problem: Problem, solution: Solution, backend: Backend, max_events: 
         s.finished(backend.advance())
         steps += 1
         if max_events is not None and steps > max_events:
-            raise UvrpError(f"the schedule did not finish within {max_events:,} events: its backend stopped reporting progress")
+            raise RuntimeError(f"the schedule did not finish within {max_events:,} events")
     return s
 
 

@@ -8,6 +8,7 @@ from typing import Any
 
 from ..errors import UvrpError
 from ..generate import MAX_DRONES, MAX_MISSIONS
+from .. import limits
 from ..limits import MAX_SEED, finite, shown, whole
 from ..solve import SOLVERS
 
@@ -29,10 +30,11 @@ def count(value: Any, name: str, most: int = MAX_JOBS) -> int:
 
 
 def flag(value: Any, name: str) -> bool:
-    """True or False itself (a string such as "no" is not False)."""
-    if not isinstance(value, bool):
+    """True or False (numpy's too; a string such as "no" is not False)."""
+    switch = limits.flag(value)
+    if switch is None:
         raise UvrpError(f"{name}: must be True or False, got {shown(value)}")
-    return value
+    return switch
 
 
 def seed(value: Any, name: str = "seed") -> int:

@@ -6,7 +6,9 @@ from __future__ import annotations
 import io
 from pathlib import Path
 
+from ..errors import UvrpError
 from ..io import as_path, write_bytes
+from ..limits import shown
 
 
 def pyplot():
@@ -40,5 +42,16 @@ def save(data: bytes, path: str | Path) -> Path:
 
 
 def image_format(path: str | Path) -> str:
-    """The format a figure's file name asks for (png without a suffix)."""
-    return as_path(path).suffix.lstrip(".").lower() or "png"
+    """The format a figure's file name asks for (png without a suffix), checked before any
+    drawing."""
+    return checked_format(as_path(path).suffix.lstrip(".") or "png", f"{path}: its suffix")
+
+
+def checked_format(fmt: object, where: str = "fmt") -> str:
+    """An image format matplotlib writes (png, svg, pdf, ...)."""
+    from matplotlib.backend_bases import FigureCanvasBase
+
+    known = sorted(FigureCanvasBase.get_supported_filetypes())
+    if not isinstance(fmt, str) or fmt.lower() not in known:
+        raise UvrpError(f"{where}: an image format matplotlib writes ({', '.join(known)}), got {shown(fmt)}")
+    return fmt.lower()

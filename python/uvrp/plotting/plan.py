@@ -11,11 +11,10 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from ..errors import UvrpError
-from ..limits import shown
 from ..model import Problem, Solution, check_plan
 from ..schedule import Timeline, predict
 from ..tables import write_files
-from ._io import image_format, pyplot, render, save
+from ._io import checked_format, image_format, pyplot, render, save
 
 #: Colours of the timeline's bars, by what the drone is doing.
 KIND_COLOURS = {
@@ -68,14 +67,6 @@ def _timeline_of(problem: Problem, solution: Solution, timeline: Timeline | None
     if not fits:
         raise UvrpError("timeline: is not this plan's (its missions, drones or groups differ); leave it out to predict it")
     return timeline
-
-
-def checked_format(fmt: object) -> str:
-    """An image format matplotlib writes (png, svg, pdf, ...), named by its suffix."""
-    known = ("png", "svg", "pdf", "jpg", "jpeg", "eps", "ps", "tif", "tiff", "webp")
-    if not isinstance(fmt, str) or fmt.lower() not in known:
-        raise UvrpError(f"format: must be one of {', '.join(known)}, got {shown(fmt)}")
-    return fmt.lower()
 
 
 def timeline_bars(timeline: Timeline) -> list[Bar]:
@@ -159,8 +150,7 @@ def _kinds_legend(ax, bars: list[Bar]) -> None:
 
 
 def timeline_figure(problem: Problem, solution: Solution, path: str | Path, timeline: Timeline | None = None) -> Path:
-    fmt = checked_format(image_format(path))
-    return save(timeline_image(problem, solution, timeline, fmt), path)
+    return save(timeline_image(problem, solution, timeline, image_format(path)), path)
 
 
 # -- routes --------------------------------------------------------------------------------------
@@ -259,8 +249,7 @@ def _routes_legend(ax, n: int, colours: list) -> None:
 
 
 def routes_figure(problem: Problem, solution: Solution, path: str | Path, timeline: Timeline | None = None) -> Path:
-    fmt = checked_format(image_format(path))
-    return save(routes_image(problem, solution, timeline, fmt), path)
+    return save(routes_image(problem, solution, timeline, image_format(path)), path)
 
 
 # -- both ----------------------------------------------------------------------------------------

@@ -18,8 +18,6 @@ from .log import LOG_FORMAT, scene
 
 FRAME_RATE_HZ = 10.0
 """Only used when a plan has too many leg ends to give each its own frame."""
-MAX_RATE_HZ = 1000.0
-"""The most frames per second a sampled replay may ask (the simulator's own rate is 40 Hz)."""
 ALTITUDE_M = 0.5
 GROUND_M = 0.05
 LANDING_S = 0.5
@@ -36,8 +34,8 @@ def predicted_log(problem: Problem, solution: Solution, rate_hz: float = FRAME_R
     than `MAX_PREDICTED_POSITIONS` allows is sampled evenly instead (at most `rate_hz`)."""
     check_plan(problem, solution)
     rate = finite(rate_hz)
-    if rate is None or not 0.0 < rate <= MAX_RATE_HZ:
-        raise UvrpError(f"rate_hz: must be a number of frames per second in (0, {MAX_RATE_HZ:g}], got {shown(rate_hz)}")
+    if rate is None or not rate > 0.0:
+        raise UvrpError(f"rate_hz: must be a positive number of frames per second, got {shown(rate_hz)}")
     rate_hz = rate
     tl = predict(problem, solution)
     tracks = [_Track(legs, problem.drones[k].depot) for k, legs in enumerate(_legs_by_drone(tl, problem.num_drones))]
