@@ -6,8 +6,6 @@ from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any
 
-import numpy as np
-
 from . import _engine
 from .errors import SolutionError, UvrpError
 from .model import Problem, Solution, check_problem, check_solution
@@ -17,7 +15,7 @@ DEFAULT_MU = 0.2
 
 
 def check_mu(mu: float) -> float:
-    number = None if isinstance(mu, np.bool_) else finite(mu)
+    number = finite(mu)  # not a bool, numpy's included (not a Real)
     if number is None or not 0.0 <= number <= 1.0:
         raise UvrpError(f"mu: must be a number in [0, 1], got {shown(mu)}")
     return number + 0.0  # -0.0 becomes 0.0

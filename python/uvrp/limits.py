@@ -7,6 +7,8 @@ import reprlib
 from numbers import Integral, Real
 from typing import Any
 
+import numpy as np
+
 from .errors import UvrpError
 
 #: Seeds are unsigned 64-bit integers everywhere (numpy's SeedSequence and the engine).
@@ -68,7 +70,7 @@ def finite(value: Any) -> float | None:
 def flag(value: Any) -> bool | None:
     """`value` as a bool if it is True or False (numpy's too), else None: a string such as
     "no", or 1, is not a switch."""
-    if isinstance(value, bool) or type(value).__name__ == "bool_":
+    if isinstance(value, (bool, np.bool_)):
         return bool(value)
     return None
 

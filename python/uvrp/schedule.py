@@ -267,8 +267,11 @@ class IdealBackend:
 def execute(problem: Problem, solution: Solution, backend: Backend, max_events: int | None = None) -> Scheduler:
     """Runs the plan on `backend` until every drone has landed; returns the scheduler (its
     `timeline()` and `events`)."""
-    if max_events is not None and (whole(max_events) is None or whole(max_events) < 1):
-        raise UvrpError(f"max_events: must be a whole number of at least 1 or None, got {shown(max_events)}")
+    if max_events is not None:
+        limit = whole(max_events)
+        if limit is None or limit < 1:
+            raise UvrpError(f"max_events: must be a whole number of at least 1 or None, got {shown(max_events)}")
+        max_events = limit
     s = Scheduler(problem, solution, backend)
     s.start()
     steps = 0

@@ -8,8 +8,8 @@ from typing import Any
 
 from ..errors import UvrpError
 from ..generate import MAX_DRONES, MAX_MISSIONS
-from .. import limits
 from ..limits import MAX_SEED, finite, shown, whole
+from ..limits import flag as flag_of
 from ..solve import SOLVERS
 
 
@@ -31,7 +31,7 @@ def count(value: Any, name: str, most: int = MAX_JOBS) -> int:
 
 def flag(value: Any, name: str) -> bool:
     """True or False (numpy's too; a string such as "no" is not False)."""
-    switch = limits.flag(value)
+    switch = flag_of(value)
     if switch is None:
         raise UvrpError(f"{name}: must be True or False, got {shown(value)}")
     return switch

@@ -20,6 +20,7 @@ from typing import Any
 from .. import interrupts
 from ..errors import UvrpError
 from ..io import as_path, read_text, writable_target, write_text
+from . import checks
 from .runners import Runner
 from ..limits import shown
 
@@ -55,8 +56,7 @@ class Journal:
     def __init__(self, directory: str | Path, experiment: str, settings: dict[str, Any], resume: bool = False,
                  row_type: type | None = None) -> None:
         """`row_type`: what every row must be (checked on resuming; None: anything)."""
-        if not isinstance(resume, bool):
-            raise UvrpError(f"resume: must be True or False, got {shown(resume)}")
+        resume = checks.flag(resume, "resume")
         self.path = as_path(directory) / JOURNAL_NAME
         if self.path.exists() or self.path.is_symlink():
             # Refused like any output (a folder, a read-only file); a link's target is the journal.
