@@ -1,9 +1,13 @@
+import re
+
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from uvrp import evaluate, generate, solve
-from uvrp.schedule import predict, queues
+import uvrp.schedule
+from uvrp.errors import UvrpError
+from uvrp.schedule import IdealBackend, execute, predict, queues
 
 
 def _assert_matches_engine(problem, solution):
@@ -55,3 +59,63 @@ def test_predicted_timeline_is_the_engine_evaluation(n, m, seed):
     p = generate("paper", drones=n, missions=m, seed=seed)
     sol = solve(p, "random", seed=seed).solution
     _assert_matches_engine(p, sol)
+
+
+class _Broken(IdealBackend):
+    """The ideal backend with one fault switched on."""
+
+    def __init__(self, problem, fault):
+        super().__init__(problem.speed, [d.depot for d in problem.drones])
+        self.fault = fault
+        self.calls = 0
+
+    def now(self):
+        t = super().now()
+        if self.fault == "nan" and self.calls > 2:
+            return float("nan")
+        if self.fault == "back" and self.calls > 2:
+            return t - 1.0
+        return t
+
+    def advance(self):
+        self.calls += 1
+        done = super().advance()
+        if self.fault == "stuck" and self.calls > 3:
+            self._due.clear()  # the flights never finish and the clock stands still
+            return []
+        if self.fault == "unknown":
+            return done + [10**6]
+        if self.fault == "twice":
+            return done + done
+        if self.fault == "not a list":
+            return 7
+        return done
+
+
+@pytest.mark.parametrize("fault, message", [
+    ("stuck", "calls of advance() finished no flight"),
+    ("unknown", "reported flight 1000000, which is not a flight under way"),
+    ("twice", "(reported twice)"),
+    ("not a list", "advance() must return a list"),
+    ("nan", "now() must give a finite time"),
+    ("back", "never goes back"),
+])
+def test_a_faulty_backend_is_an_error_not_a_hang(tiny, fault, message, monkeypatch):
+    monkeypatch.setattr(uvrp.schedule, "STALL_CALLS", 50)
+    plan = solve(tiny, solver="random", seed=0).solution
+    with pytest.raises(UvrpError, match=re.escape(message)):
+        execute(tiny, plan, _Broken(tiny, fault))
+    # the same backend without its fault runs the plan to the engine's makespan
+    timeline = execute(tiny, plan, _Broken(tiny, None)).timeline()
+    assert timeline.makespan == pytest.approx(evaluate(tiny, plan).objective.time)
+
+
+def test_execute_checks_its_plan_backend_and_limit(tiny):
+    plan = solve(tiny, solver="random", seed=0).solution
+    good = _Broken(tiny, None)
+    with pytest.raises(UvrpError, match="backend: must have a method now"):
+        execute(tiny, plan, object())
+    with pytest.raises(UvrpError, match="the schedule did not finish within 1 events"):
+        execute(tiny, plan, good, max_events=1)
+    with pytest.raises(UvrpError, match="solution"):
+        execute(tiny, "not a plan", good)

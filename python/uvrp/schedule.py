@@ -22,7 +22,7 @@ from dataclasses import dataclass, field
 from typing import Protocol
 
 from .errors import UvrpError
-from .limits import shown, whole
+from .limits import finite, shown, whole
 from .model import Problem, Solution, check_plan
 
 Point = tuple[float, float]
@@ -149,6 +149,11 @@ class Scheduler:
         for fid in sorted(ids):  # a fixed order keeps runs reproducible
             self._finished(self._flights.pop(fid))
 
+    @property
+    def pending(self) -> frozenset[int]:
+        """The ids of the flights and holds under way."""
+        return frozenset(self._flights)
+
     def timeline(self) -> Timeline:
         return Timeline(tuple(self.legs), tuple(self.start_time), tuple(self.end_time), tuple(self.finish))
 
@@ -264,23 +269,71 @@ class IdealBackend:
         return done
 
 
+#: How many calls of `advance()` in a row may finish nothing while the backend's clock stands
+#: still before `execute` calls the backend stuck. A simulated or real clock moves while flights
+#: are under way, and `IdealBackend` jumps to the next finish, so only a broken backend gets here.
+STALL_CALLS = 100_000
+
+
 def execute(problem: Problem, solution: Solution, backend: Backend, max_events: int | None = None) -> Scheduler:
     """Runs the plan on `backend` until every drone has landed; returns the scheduler (its
-    `timeline()` and `events`)."""
+    `timeline()` and `events`).
+
+    What the backend reports is checked: `advance()` must return ids of flights under way, each
+    once, and `now()` a finite time that never goes back. A backend whose clock stands still for
+    `STALL_CALLS` calls that finish nothing is stuck, and `max_events` (None: no limit) caps the
+    calls of `advance()`; each ends the run with a UvrpError instead of a loop for ever."""
     if max_events is not None:
         limit = whole(max_events)
         if limit is None or limit < 1:
             raise UvrpError(f"max_events: must be a whole number of at least 1 or None, got {shown(max_events)}")
         max_events = limit
+    check_plan(problem, solution)
+    for method in ("now", "fly", "hold", "land", "advance"):
+        if not callable(getattr(backend, method, None)):
+            raise UvrpError(f"backend: must have a method {method}() (see uvrp.schedule.Backend), got {shown(backend)}")
     s = Scheduler(problem, solution, backend)
     s.start()
-    steps = 0
+    steps = still = 0
+    clock = _clock(backend, -math.inf)
     while not s.done:
-        s.finished(backend.advance())
+        ids = _finished_ids(backend.advance(), s)
         steps += 1
+        now = _clock(backend, clock)
+        still = still + 1 if not ids and now == clock else 0
+        clock = now
+        if still >= STALL_CALLS:
+            raise UvrpError(f"backend: {STALL_CALLS:,} calls of advance() finished no flight while its clock "
+                            f"stood at {shown(now)} s, with flights {sorted(s.pending)[:8]} under way")
+        s.finished(ids)
         if max_events is not None and steps > max_events:
-            raise RuntimeError(f"the schedule did not finish within {max_events:,} events")
+            raise UvrpError(f"the schedule did not finish within {max_events:,} events")
     return s
+
+
+def _clock(backend: Backend, before: float) -> float:
+    raw = backend.now()
+    t = raw if type(raw) is float else finite(raw)  # the common case without a call
+    if t is None or not before <= t < math.inf:
+        raise UvrpError(f"backend: now() must give a finite time that never goes back, got "
+                        f"{shown(raw)} after {shown(before)}")
+    return t
+
+
+def _finished_ids(ids: object, s: Scheduler) -> list[int]:
+    try:
+        listed = list(ids)  # type: ignore[call-overload]
+    except TypeError:
+        raise UvrpError(f"backend: advance() must return a list of flight ids, got {shown(ids)}") from None
+    under_way = s._flights
+    out = []
+    for fid in listed:
+        number = fid if type(fid) is int else whole(fid)
+        if number is None or number not in under_way or number in out:
+            raise UvrpError(f"backend: advance() reported flight {shown(fid)}, which is not a flight under way"
+                            + (" (reported twice)" if number in out else ""))
+        out.append(number)
+    return out
 
 
 def predict(problem: Problem, solution: Solution) -> Timeline:
