@@ -294,12 +294,12 @@ _dumps = _compact_encoder()
 
 
 def _laid_out(value: Any, pad: str) -> str:
-    container = isinstance(value, (dict, list))
+    container = isinstance(value, (dict, list, tuple))  # tuples: extra keys' frozen lists
     if not container or len(value) < _SURELY_WIDE:
         compact = _dumps(value)
         if len(compact) <= JSON_LINE or not container or not value:
             return compact
-    if isinstance(value, list) and not any(isinstance(item, (dict, list)) for item in value):
+    if not isinstance(value, dict) and not any(isinstance(item, (dict, list, tuple)) for item in value):
         return _dumps(value)
     if isinstance(value, dict) and not all(isinstance(key, str) for key in value):
         return _dumps(value)  # json writes other keys (1, None) as strings; keep that to it

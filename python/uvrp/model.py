@@ -55,9 +55,47 @@ def _known(item: Any, changes: Mapping[str, Any], error: type[Exception]) -> Non
 _NO_EXTRA: Mapping[str, Any] = MappingProxyType({})
 
 
+def _refuse(self: Any, *args: Any, **kwargs: Any) -> None:
+    raise TypeError("extra keys are immutable: make a new object with replace(extra=...)")
+
+
+class FrozenDict(dict):
+    """A JSON object inside an extra key: a dict (json writes it, `==` compares it with dicts)
+    that refuses every change, so a problem's extra keys are immutable all the way down."""
+
+    __slots__ = ()
+    __setitem__ = __delitem__ = __ior__ = _refuse  # type: ignore[assignment]
+    clear = pop = popitem = setdefault = update = _refuse  # type: ignore[assignment]
+
+    def __reduce__(self) -> tuple[Any, ...]:  # pickle and copy would set the items one by one
+        return (FrozenDict, (dict(self),))
+
+
+class FrozenList(list):
+    """A JSON list inside an extra key: a list that refuses every change (see `FrozenDict`)."""
+
+    __slots__ = ()
+    __setitem__ = __delitem__ = __iadd__ = __imul__ = _refuse  # type: ignore[assignment]
+    append = extend = insert = remove = pop = clear = sort = reverse = _refuse  # type: ignore[assignment]
+
+    def __reduce__(self) -> tuple[Any, ...]:
+        return (FrozenList, (list(self),))
+
+
+def _repeats_refused(pairs: list[tuple[str, Any]]) -> FrozenDict:
+    out = dict(pairs)
+    if len(out) != len(pairs):
+        keys = [key for key, _ in pairs]
+        repeated = next(key for key in keys if keys.count(key) > 1)
+        raise ValueError(f"the key {repeated!r} appears twice in one object once keys are written as JSON strings")
+    return FrozenDict(out)
+
+
 def _frozen(extra: Mapping[str, Any] | None, fields: frozenset[str], where: str = "extra") -> Mapping[str, Any]:
     """Extra keys, which must be what a JSON file can hold (they are written back) and must not
-    be one of the object's own `fields` (written back, they would replace them)."""
+    be one of the object's own `fields` (written back, they would replace them). They are kept
+    as the file would give them back, frozen all the way down (objects as `FrozenDict`, lists as
+    `FrozenList`), keys as strings (a key 1 beside a key "1" is refused, as a file holding both is)."""
     if extra is None or isinstance(extra, Mapping) and len(extra) == 0:
         return _NO_EXTRA  # shared: most missions have none, and json.dumps costs more than the rest
     if not isinstance(extra, Mapping):
@@ -67,12 +105,21 @@ def _frozen(extra: Mapping[str, Any] | None, fields: frozenset[str], where: str 
             raise ProblemError(f"{where}: keys must be strings, got {shown(key)}")
         if key in fields:
             raise ProblemError(f"{where}: {key!r} is a field of its own, not an extra key")
-    extra = dict(extra)
     try:
-        json.dumps(extra, allow_nan=False)
+        text = json.dumps(dict(extra), allow_nan=False)
+        kept = _frozen_lists(json.loads(text, object_pairs_hook=_repeats_refused))
     except (TypeError, ValueError, RecursionError) as e:
         raise ProblemError(f"{where}: must hold only JSON values (finite numbers, strings, lists, objects): {e}") from None
-    return MappingProxyType(extra)
+    return MappingProxyType(kept)
+
+
+def _frozen_lists(value: Any) -> Any:
+    """JSON lists as `FrozenList`s, all the way down (objects are already `FrozenDict`s)."""
+    if isinstance(value, list):
+        return FrozenList(_frozen_lists(item) for item in value)
+    if isinstance(value, dict):
+        return FrozenDict({key: _frozen_lists(item) for key, item in value.items()})
+    return value
 
 
 def _float(value: Any, where: str) -> float:
