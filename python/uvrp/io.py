@@ -16,7 +16,7 @@ from typing import Any
 
 from . import interrupts
 from .errors import ProblemError, SolutionError, UvrpError
-from .limits import shown
+from .limits import cut, shown
 from .model import DRONE_FIELDS, MISSION_FIELDS, PROBLEM_FIELDS, Drone, Mission, Problem, Solution, check_problem, check_solution
 
 PROBLEM_FORMAT = "uvrp-problem/1"
@@ -334,12 +334,11 @@ def _number(value: Any, where: str, err: type[UvrpError]) -> float:
 
 
 def _shown(value: Any) -> str:
-    """A value as the user wrote it, cut short so that an error stays one line."""
-    try:
-        text = json.dumps(value)
-    except (TypeError, ValueError):
-        text = repr(value)
-    return text if len(text) <= 60 else text[:57] + "..."
+    """A value read from a file, for an error message: JSON's own words for its literals (a
+    string in double quotes, null, true), anything else as `shown` cuts it short."""
+    if value is None or isinstance(value, (bool, str)):
+        return cut(json.dumps(value[:80] if isinstance(value, str) else value))
+    return shown(value)
 
 
 def _point(value: Any, where: str) -> tuple[float, float]:

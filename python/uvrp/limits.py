@@ -32,7 +32,11 @@ def shown(value: Any) -> str:
     digits alone can fill a screen, and past 4,300 of them Python refuses to print it), and a
     container bounded however large or self-similar it is (a YAML alias can make a small file
     stand for a huge list, which `repr` would write out in full)."""
-    text = _Short().repr(value)
+    return cut(_Short().repr(value))
+
+
+def cut(text: str) -> str:
+    """`text` cut to 60 characters, so that an error message stays one line."""
     return text if len(text) <= 60 else text[:57] + "..."
 
 
