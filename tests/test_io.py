@@ -127,3 +127,22 @@ def test_a_solution_file_has_its_order_on_one_line_and_one_group_per_line(tmp_pa
     write_problem(tmp_path / "p.json", p)
     missions = [line for line in (tmp_path / "p.json").read_text().splitlines() if '"pickup"' in line]
     assert len(missions) == 40
+
+
+def test_numbers_read_the_same_whichever_way_they_are_written():
+    as_floats = json.loads(json.dumps(GOOD))
+    as_ints = json.loads(json.dumps(GOOD))
+    for m in as_floats["missions"]:
+        m["pickup"], m["delivery"], m["weight"] = [float(v) for v in m["pickup"]], [float(v) for v in m["delivery"]], float(m["weight"])
+    for m in as_ints["missions"]:
+        m["pickup"] = [int(v) if v == int(v) else v for v in m["pickup"]]
+        m["weight"] = int(m["weight"]) if m["weight"] == int(m["weight"]) else m["weight"]
+    a, b = problem_from_dict(as_floats), problem_from_dict(as_ints)
+    assert a == b and a.missions == b.missions
+    as_floats["missions"][0]["weight"] = 1e999  # inf: refused whichever path reads it
+    with pytest.raises(ProblemError, match=r"missions\[0\].weight: must be finite"):
+        problem_from_dict(as_floats)
+    del as_floats["missions"][0]["weight"]
+    as_floats["missions"][0]["label"] = "three keys, one of them not the weight"
+    with pytest.raises(ProblemError, match=r"missions\[0\]"):
+        problem_from_dict(as_floats)

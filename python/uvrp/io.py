@@ -322,6 +322,8 @@ def write_json(path: str | os.PathLike[str], data: Any) -> Path:
 
 
 def _number(value: Any, where: str, err: type[UvrpError]) -> float:
+    if type(value) is float and math.isfinite(value):  # the common case without a call
+        return value
     if isinstance(value, bool) or not isinstance(value, (int, float)):
         raise err(f"{where}: must be a number, got {_shown(value)}")
     try:
@@ -342,6 +344,8 @@ def _shown(value: Any) -> str:
 
 
 def _point(value: Any, where: str) -> tuple[float, float]:
+    if _plain_point(value):
+        return (value[0], value[1])
     if not isinstance(value, list) or len(value) != 2:
         raise ProblemError(f"{where}: must be a list [x, y] of two numbers")
     return (_number(value[0], f"{where}[0]", ProblemError), _number(value[1], f"{where}[1]", ProblemError))
@@ -363,6 +367,25 @@ def _objects(data: Mapping[str, Any], key: str) -> list[Mapping[str, Any]]:
     return items
 
 
+def _mission(d: Mapping[str, Any], i: int) -> Mission:
+    extra = {x: v for x, v in d.items() if x not in MISSION_FIELDS} if len(d) > 3 else None
+    p, q, w = d.get("pickup"), d.get("delivery"), d.get("weight")
+    if type(w) is float and math.isfinite(w) and _plain_point(p) and _plain_point(q):
+        return Mission((p[0], p[1]), (q[0], q[1]), w, extra)  # what a written file holds, checked without a message
+    where = f"missions[{i}]"
+    return Mission(
+        _point(_field(d, "pickup", where), f"{where}.pickup"),
+        _point(_field(d, "delivery", where), f"{where}.delivery"),
+        _number(_field(d, "weight", where), f"{where}.weight", ProblemError),
+        extra,
+    )
+
+
+def _plain_point(value: Any) -> bool:
+    return (type(value) is list and len(value) == 2 and type(value[0]) is float and type(value[1]) is float
+            and math.isfinite(value[0]) and math.isfinite(value[1]))
+
+
 def problem_from_dict(data: Any) -> Problem:
     if not isinstance(data, dict):
         raise ProblemError("problem: the file must hold a JSON object")
@@ -374,15 +397,7 @@ def problem_from_dict(data: Any) -> Problem:
               {x: v for x, v in d.items() if x not in DRONE_FIELDS})
         for k, d in enumerate(_objects(data, "drones"))
     ]
-    missions = [
-        Mission(
-            _point(_field(d, "pickup", f"missions[{i}]"), f"missions[{i}].pickup"),
-            _point(_field(d, "delivery", f"missions[{i}]"), f"missions[{i}].delivery"),
-            _number(_field(d, "weight", f"missions[{i}]"), f"missions[{i}].weight", ProblemError),
-            {x: v for x, v in d.items() if x not in MISSION_FIELDS},
-        )
-        for i, d in enumerate(_objects(data, "missions"))
-    ]
+    missions = [_mission(d, i) for i, d in enumerate(_objects(data, "missions"))]
     scalars = {
         key: _number(data[key], key, ProblemError)
         for key in ("capacity", "speed", "pickup_time", "dropoff_time")

@@ -124,6 +124,8 @@ def _frozen_lists(value: Any) -> Any:
 
 def _float(value: Any, where: str) -> float:
     """`float(value)` for a real number (not a bool or a string), else `ProblemError`."""
+    if type(value) is float:  # what a file gives: the common case without a call
+        return value
     if isinstance(value, bool) or not isinstance(value, (int, float)) and not hasattr(value, "__float__"):
         raise ProblemError(f"{where}: must be a number, got {shown(value)}")
     try:
@@ -133,6 +135,8 @@ def _float(value: Any, where: str) -> float:
 
 
 def _point(value: Sequence[float], where: str) -> Point:
+    if type(value) is tuple and len(value) == 2 and type(value[0]) is float and type(value[1]) is float:
+        return value  # type: ignore[return-value]  # what `uvrp.io` gives: already a point
     if isinstance(value, (Set, Mapping)):  # unordered: which number is x would be chance
         raise ProblemError(f"{where}: must be a pair (x, y) of numbers, got a {type(value).__name__}")
     try:
