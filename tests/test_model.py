@@ -1,8 +1,11 @@
 import pickle
 
+import numpy as np
 import pytest
 
 from uvrp import Drone, Mission, Problem, ProblemError, Solution
+from uvrp.io import problem_to_dict, read_problem, write_problem
+from uvrp.model import EXTRA_DEPTH
 
 
 def test_required_drones_use_a_tolerance():
@@ -63,13 +66,41 @@ def test_extra_keys_are_immutable_all_the_way_down(line_pair, tmp_path):
     assert pickle.loads(pickle.dumps(p)).extra == p.extra
 
 
-def test_extra_keys_are_kept_as_a_file_gives_them_back(line_pair):
-    assert line_pair.replace(extra={"m": {1: "one"}, "t": (1, 2)}).extra == {"m": {"1": "one"}, "t": [1, 2]}
-    with pytest.raises(ProblemError, match="the key '1' appears twice"):
-        line_pair.replace(extra={"m": {1: "one", "1": "also one"}})
-    deep = current = []
-    for _ in range(100_000):
-        current.append([])
-        current = current[0]
-    with pytest.raises(ProblemError, match="must hold only JSON values"):
-        line_pair.replace(extra={"deep": deep})
+def test_extra_keys_are_kept_as_a_file_gives_them_back(line_pair, tmp_path):
+    assert line_pair.replace(extra={"t": (1, 2), "n": np.float64(0.5)}).extra == {"t": [1, 2], "n": 0.5}
+    refused = [({"m": {1: "one"}}, r"extra\['m'\]: keys must be strings, got 1"),
+               ({"m": [0, {"x": 10**400}]}, r"extra\['m'\]\[1\]\['x'\]: the number is too large for a float"),
+               ({"m": [float("inf")]}, r"extra\['m'\]\[0\]: must be a finite number"),
+               ({"m": np.eye(2)}, r"extra\['m'\]: must hold only JSON values .* got a ndarray"),
+               ({"m": {"a", "b"}}, "got a set")]
+    circle: list = []
+    circle.append(circle)
+    refused.append(({"m": circle}, f"nested more than {EXTRA_DEPTH} levels deep"))
+    for extra, message in refused:
+        with pytest.raises(ProblemError, match=message):
+            line_pair.replace(extra=extra)
+
+    def nested(levels):
+        value: list = []
+        for _ in range(levels - 1):
+            value = [value]
+        return value
+
+    # the deepest a mission's extra may nest is read back from its file; one level more is refused
+    m = line_pair.missions[0]
+    deepest = line_pair.replace(missions=[Mission(m.pickup, m.delivery, m.weight, {"deep": nested(EXTRA_DEPTH)})])
+    write_problem(tmp_path / "deep.json", deepest)
+    assert read_problem(tmp_path / "deep.json").missions[0].extra == {"deep": nested(EXTRA_DEPTH)}
+    with pytest.raises(ProblemError, match="nested more than"):
+        Mission(m.pickup, m.delivery, m.weight, {"deep": nested(EXTRA_DEPTH + 1)})
+
+
+def test_extra_keys_are_frozen_but_given_out_plain(line_pair):
+    p = line_pair.replace(extra={"a": {"b": 1}, "l": [1]})
+    for change in (lambda: p.extra["a"].__init__(z=9), lambda: p.extra["l"].__init__([7])):
+        with pytest.raises(TypeError, match="immutable"):
+            change()
+    data = problem_to_dict(p)
+    data["a"]["b"], data["l"][0] = 2, 3  # a copy of the user's own
+    assert type(data["a"]) is dict and type(data["l"]) is list
+    assert p.extra == {"a": {"b": 1}, "l": [1]}

@@ -1,5 +1,8 @@
+import itertools
+import math
 import re
 
+import numpy as np
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
@@ -112,10 +115,50 @@ def test_a_faulty_backend_is_an_error_not_a_hang(tiny, fault, message, monkeypat
 
 def test_execute_checks_its_plan_backend_and_limit(tiny):
     plan = solve(tiny, solver="random", seed=0).solution
-    good = _Broken(tiny, None)
-    with pytest.raises(UvrpError, match="backend: must have a method now"):
-        execute(tiny, plan, object())
-    with pytest.raises(UvrpError, match="the schedule did not finish within 1 events"):
-        execute(tiny, plan, good, max_events=1)
+    for not_a_backend in (object(), IdealBackend, np.eye(2)):
+        with pytest.raises(UvrpError, match=r"backend: must be an object with a method now\(\)") as e:
+            execute(tiny, plan, not_a_backend)
+        assert "\n" not in str(e.value)
     with pytest.raises(UvrpError, match="solution"):
-        execute(tiny, "not a plan", good)
+        execute(tiny, "not a plan", _Broken(tiny, None))
+    calls = _Broken(tiny, None)
+    execute(tiny, plan, calls)
+    execute(tiny, plan, _Broken(tiny, None), max_events=calls.calls)  # exactly enough
+    with pytest.raises(UvrpError, match=f"did not finish within {calls.calls - 1} events"):
+        execute(tiny, plan, _Broken(tiny, None), max_events=calls.calls - 1)
+
+
+class _Clock(IdealBackend):
+    """The ideal backend read through another clock: shifted, or of another number type."""
+
+    def __init__(self, problem, shift=0.0, kind=float):
+        super().__init__(problem.speed, [d.depot for d in problem.drones])
+        self.shift, self.kind = shift, kind
+
+    def now(self):
+        return self.kind(super().now() + self.shift)
+
+
+def test_the_timeline_is_in_the_backend_s_checked_clock(tiny):
+    plan = solve(tiny, solver="random", seed=0).solution
+    ideal = predict(tiny, plan)
+    for shift, message in ((-math.inf, "finite time of at least 0"), (-100.0, "at least 0")):
+        with pytest.raises(UvrpError, match=message):
+            execute(tiny, plan, _Clock(tiny, shift))
+    later = execute(tiny, plan, _Clock(tiny, 100.0)).timeline()  # a clock started before the plan
+    assert later.makespan == pytest.approx(ideal.makespan + 100.0)
+    assert all(leg.t1 >= leg.t0 >= 100.0 for leg in later.legs)
+    single = execute(tiny, plan, _Clock(tiny, kind=np.float32)).timeline()
+    assert all(type(t) is float for leg in single.legs for t in (leg.t0, leg.t1))
+    assert single.makespan == pytest.approx(ideal.makespan, rel=1e-6)
+
+
+def test_an_endless_report_of_one_flight_is_an_error(tiny):
+    class Endless(IdealBackend):
+        def advance(self):
+            done = super().advance()
+            return itertools.chain(done, itertools.repeat(done[0])) if done else done
+
+    with pytest.raises(UvrpError, match="reported twice"):
+        execute(tiny, solve(tiny, solver="random", seed=0).solution,
+                Endless(tiny.speed, [d.depot for d in tiny.drones]))

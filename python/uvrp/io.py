@@ -16,8 +16,8 @@ from typing import Any
 
 from . import interrupts
 from .errors import ProblemError, SolutionError, UvrpError
-from .limits import cut, shown
-from .model import DRONE_FIELDS, MISSION_FIELDS, PROBLEM_FIELDS, Drone, Mission, Problem, Solution, check_problem, check_solution
+from .limits import LARGEST_FLOAT, MAX_DEPTH, shown
+from .model import DRONE_FIELDS, MISSION_FIELDS, PROBLEM_FIELDS, Drone, Mission, Problem, Solution, check_problem, check_solution, plain
 
 PROBLEM_FORMAT = "uvrp-problem/1"
 SOLUTION_FORMAT = "uvrp-solution/1"
@@ -25,7 +25,6 @@ SOLUTION_FORMAT = "uvrp-solution/1"
 
 
 #: Deepest nesting of arrays and objects a file may have (uvrp's own files need 4).
-MAX_DEPTH = 64
 #: Largest file read: about 600,000 missions, more than the 200,000 a problem may have.
 MAX_FILE_BYTES = 64_000_000
 
@@ -109,7 +108,7 @@ def _without_repeats(pairs: list[tuple[str, Any]]) -> dict[str, Any]:
 def _sane(data: Any) -> bool:
     """One quick pass, level by level: nested at most `MAX_DEPTH` deep, every number finite and
     within a float. (Where it is not, `_check_numbers` says where.)"""
-    largest = _LARGEST_FLOAT
+    largest = LARGEST_FLOAT
     level, depth = [data], 0
     while level:
         depth += 1
@@ -142,11 +141,10 @@ def _check_numbers(data: Any, path: Path, err: type[UvrpError]) -> None:
             stack.extend((v, f"{where}[{j}]") for j, v in enumerate(value))
         elif isinstance(value, float) and not math.isfinite(value):
             raise err(f"{path}: {where or 'value'}: must be finite, got {value} (not valid JSON)")
-        elif isinstance(value, int) and not isinstance(value, bool) and abs(value) > _LARGEST_FLOAT:
+        elif isinstance(value, int) and not isinstance(value, bool) and abs(value) > LARGEST_FLOAT:
             raise err(f"{path}: {where or 'value'}: the number is too large for a float")
 
 
-_LARGEST_FLOAT = int(sys.float_info.max)
 
 
 def _member(where: str, key: str) -> str:
@@ -336,11 +334,8 @@ def _number(value: Any, where: str, err: type[UvrpError]) -> float:
 
 
 def _shown(value: Any) -> str:
-    """A value read from a file, for an error message: JSON's own words for its literals (a
-    string in double quotes, null, true), anything else as `shown` cuts it short."""
-    if value is None or isinstance(value, (bool, str)):
-        return cut(json.dumps(value[:80] if isinstance(value, str) else value))
-    return shown(value)
+    """A value read from a file, for an error message, spelled as JSON spells it."""
+    return shown(value, json_words=True)
 
 
 def _point(value: Any, where: str) -> tuple[float, float]:
@@ -390,7 +385,7 @@ def problem_from_dict(data: Any) -> Problem:
     if not isinstance(data, dict):
         raise ProblemError("problem: the file must hold a JSON object")
     fmt = data.get("format", PROBLEM_FORMAT)
-    if fmt != PROBLEM_FORMAT:
+    if not isinstance(fmt, str) or fmt != PROBLEM_FORMAT:
         raise ProblemError(f"format: expected {PROBLEM_FORMAT!r}, got {_shown(fmt)}")
     drones = [
         Drone(_point(_field(d, "depot", f"drones[{k}]"), f"drones[{k}].depot"),
@@ -418,12 +413,12 @@ def problem_to_dict(problem: Problem) -> dict[str, Any]:
         "speed": problem.speed,
         "pickup_time": problem.pickup_time,
         "dropoff_time": problem.dropoff_time,
-        "drones": [{"depot": list(d.depot), **d.extra} for d in problem.drones],
+        "drones": [{"depot": list(d.depot), **plain(d.extra)} for d in problem.drones],
         "missions": [
-            {"pickup": list(m.pickup), "delivery": list(m.delivery), "weight": m.weight, **m.extra}
+            {"pickup": list(m.pickup), "delivery": list(m.delivery), "weight": m.weight, **plain(m.extra)}
             for m in problem.missions
         ],
-        **problem.extra,
+        **plain(problem.extra),
     }
 
 
@@ -452,7 +447,7 @@ def solution_from_dict(data: Any, problem: Problem | None = None) -> Solution:
     if not isinstance(data, dict):
         raise SolutionError("solution: the file must hold a JSON object")
     fmt = data.get("format", SOLUTION_FORMAT)
-    if fmt != SOLUTION_FORMAT:
+    if not isinstance(fmt, str) or fmt != SOLUTION_FORMAT:
         raise SolutionError(f"format: expected {SOLUTION_FORMAT!r}, got {_shown(fmt)}")
     for key in ("order", "drones"):
         if key not in data:

@@ -1,9 +1,12 @@
 """The limits every edge of uvrp checks against, in one place (the engine has its own copies of
 the numeric ranges of problem data: `crates/engine/src/problem.rs`)."""
 
+import json
 import math
 import operator
+import re
 import reprlib
+import sys
 from numbers import Integral, Real
 from typing import Any
 
@@ -15,6 +18,10 @@ from .errors import UvrpError
 MAX_SEED = 2**64 - 1
 #: Iteration limits and integer solver parameters are 64-bit unsigned integers in the engine.
 MAX_COUNT = 2**64 - 1
+#: How deep a JSON file may nest (a problem file needs 4 levels; Python's parser fails near 1,000).
+MAX_DEPTH = 64
+#: The largest integer a float holds: the numbers of a file must fit one.
+LARGEST_FLOAT = int(sys.float_info.max)
 #: The longest time limit anywhere (s, about four months): beyond it, limits are typing mistakes.
 MAX_TIME_LIMIT_S = 1e7
 
@@ -27,17 +34,22 @@ def check_seconds(name: str, value: Any) -> float:
     return seconds
 
 
-def shown(value: Any) -> str:
+def shown(value: Any, json_words: bool = False) -> str:
     """`value` for an error message, short whatever it is: a huge integer in exponent form (its
     digits alone can fill a screen, and past 4,300 of them Python refuses to print it), and a
     container bounded however large or self-similar it is (a YAML alias can make a small file
-    stand for a huge list, which `repr` would write out in full)."""
-    return cut(_Short().repr(value))
+    stand for a huge list, which `repr` would write out in full). With `json_words`, strings,
+    true, false and null are spelled as in JSON (for values read from a file)."""
+    return cut((_JsonShort() if json_words else _Short()).repr(value))
 
 
 def cut(text: str) -> str:
-    """`text` cut to 60 characters, so that an error message stays one line."""
+    """`text` on one line of at most 60 characters, so that an error message stays one line."""
+    text = _LINE_BREAKS.sub(" ", text)
     return text if len(text) <= 60 else text[:57] + "..."
+
+
+_LINE_BREAKS = re.compile(r"\s*[\r\n\v\f\x1c-\x1e\x85\u2028\u2029]\s*")
 
 
 def _huge(value: int) -> str:
@@ -55,6 +67,18 @@ class _Short(reprlib.Repr):
 
     def repr_int(self, x: int, level: int) -> str:
         return _huge(x) if abs(x) >= 10**16 else repr(x)
+
+
+class _JsonShort(_Short):
+    def repr_str(self, x: str, level: int) -> str:
+        text = str.__str__(x)
+        return json.dumps(text) if len(text) <= self.maxstring else json.dumps(text[:self.maxstring - 3]) + "..."
+
+    def repr_bool(self, x: bool, level: int) -> str:
+        return "true" if x else "false"
+
+    def repr_NoneType(self, x: None, level: int) -> str:  # noqa: N802 - reprlib's name for None
+        return "null"
 
 
 def finite(value: Any) -> float | None:

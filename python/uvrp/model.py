@@ -15,7 +15,7 @@ from typing import Any
 
 from . import _engine
 from .errors import ProblemError, SolutionError
-from .limits import shown
+from .limits import LARGEST_FLOAT, MAX_DEPTH, shown
 
 Point = tuple[float, float]
 
@@ -55,49 +55,64 @@ def _known(item: Any, changes: Mapping[str, Any], error: type[Exception]) -> Non
 _NO_EXTRA: Mapping[str, Any] = MappingProxyType({})
 
 
+#: How deep an extra value may nest: a mission's extras sit three levels into a problem file,
+#: which `uvrp.io` reads at most `limits.MAX_DEPTH` deep, so what is accepted can be read back.
+EXTRA_DEPTH = MAX_DEPTH - 3
+
+
 def _refuse(self: Any, *args: Any, **kwargs: Any) -> None:
     raise TypeError("extra keys are immutable: make a new object with replace(extra=...)")
 
 
 class FrozenDict(dict):
     """A JSON object inside an extra key: a dict (json writes it, `==` compares it with dicts)
-    that refuses every change, so a problem's extra keys are immutable all the way down."""
+    that refuses every change, so a problem's extra keys are immutable all the way down.
+    `uvrp.io.problem_to_dict` gives plain dicts and lists back."""
 
     __slots__ = ()
-    __setitem__ = __delitem__ = __ior__ = _refuse  # type: ignore[assignment]
+    __init__ = __setitem__ = __delitem__ = __ior__ = _refuse  # type: ignore[assignment]
     clear = pop = popitem = setdefault = update = _refuse  # type: ignore[assignment]
 
     def __reduce__(self) -> tuple[Any, ...]:  # pickle and copy would set the items one by one
-        return (FrozenDict, (dict(self),))
+        return (_frozen_dict, (dict(self),))
 
 
 class FrozenList(list):
     """A JSON list inside an extra key: a list that refuses every change (see `FrozenDict`)."""
 
     __slots__ = ()
-    __setitem__ = __delitem__ = __iadd__ = __imul__ = _refuse  # type: ignore[assignment]
+    __init__ = __setitem__ = __delitem__ = __iadd__ = __imul__ = _refuse  # type: ignore[assignment]
     append = extend = insert = remove = pop = clear = sort = reverse = _refuse  # type: ignore[assignment]
 
     def __reduce__(self) -> tuple[Any, ...]:
-        return (FrozenList, (list(self),))
+        return (_frozen_list, (list(self),))
 
 
-def _repeats_refused(pairs: list[tuple[str, Any]]) -> FrozenDict:
-    out = dict(pairs)
-    if len(out) != len(pairs):
-        keys = [key for key, _ in pairs]
-        repeated = next(key for key in keys if keys.count(key) > 1)
-        raise ValueError(f"the key {repeated!r} appears twice in one object once keys are written as JSON strings")
-    return FrozenDict(out)
+def _frozen_dict(items: Any) -> FrozenDict:
+    made = dict.__new__(FrozenDict)
+    dict.__init__(made, items)  # its own __init__ refuses, as a second call would change it
+    return made
+
+
+def _frozen_list(items: Any) -> FrozenList:
+    made = list.__new__(FrozenList)
+    list.__init__(made, items)
+    return made
+
+
+class _NotJson(Exception):
+    def __init__(self, reason: str) -> None:
+        self.reason, self.where = reason, ""
 
 
 def _frozen(extra: Mapping[str, Any] | None, fields: frozenset[str], where: str = "extra") -> Mapping[str, Any]:
-    """Extra keys, which must be what a JSON file can hold (they are written back) and must not
-    be one of the object's own `fields` (written back, they would replace them). They are kept
-    as the file would give them back, frozen all the way down (objects as `FrozenDict`, lists as
-    `FrozenList`), keys as strings (a key 1 beside a key "1" is refused, as a file holding both is)."""
+    """Extra keys, which must be what a problem file can hold and give back (they are written
+    with it) and must not be one of the object's own `fields` (written back, they would replace
+    them). Frozen all the way down: objects as `FrozenDict`, lists (and tuples) as `FrozenList`.
+    Keys are strings at every level (json would write a key 1 as "1", which reads back other than
+    it was), and numbers finite floats or integers within a float's range, as the reader wants."""
     if extra is None or isinstance(extra, Mapping) and len(extra) == 0:
-        return _NO_EXTRA  # shared: most missions have none, and json.dumps costs more than the rest
+        return _NO_EXTRA  # shared: most missions have none
     if not isinstance(extra, Mapping):
         raise ProblemError(f"{where}: must be a mapping of extra keys, got {type(extra).__name__}")
     for key in extra:
@@ -106,19 +121,59 @@ def _frozen(extra: Mapping[str, Any] | None, fields: frozenset[str], where: str 
         if key in fields:
             raise ProblemError(f"{where}: {key!r} is a field of its own, not an extra key")
     try:
-        text = json.dumps(dict(extra), allow_nan=False)
-        kept = _frozen_lists(json.loads(text, object_pairs_hook=_repeats_refused))
-    except (TypeError, ValueError, RecursionError) as e:
-        raise ProblemError(f"{where}: must hold only JSON values (finite numbers, strings, lists, objects): {e}") from None
-    return MappingProxyType(kept)
+        return MappingProxyType(_json_value(extra, 0))
+    except _NotJson as e:
+        raise ProblemError(f"{where}{e.where}: {e.reason}") from None
 
 
-def _frozen_lists(value: Any) -> Any:
-    """JSON lists as `FrozenList`s, all the way down (objects are already `FrozenDict`s)."""
+def _json_value(value: Any, depth: int) -> Any:
+    """`value` checked as a JSON value and frozen; `_NotJson` naming where it is not."""
+    kind = type(value)
+    if kind is str or value is None or kind is bool:
+        return value
+    if kind is float or kind is int:
+        if kind is float and value - value != 0.0:
+            raise _NotJson(f"must be a finite number, got {value}")
+        if kind is int and abs(value) > LARGEST_FLOAT:
+            raise _NotJson(f"the number is too large for a float, got {shown(value)}")
+        return value
+    if depth > EXTRA_DEPTH:
+        raise _NotJson(f"nested more than {EXTRA_DEPTH} levels deep (a circular value is)")
+    if isinstance(value, Mapping):
+        out = {}
+        for key, item in value.items():
+            if not isinstance(key, str):
+                raise _NotJson(f"keys must be strings, got {shown(key)}")
+            key = str.__str__(key)
+            try:
+                out[key] = _json_value(item, depth + 1)
+            except _NotJson as e:
+                e.where = f"[{key!r}]{e.where}"
+                raise
+        return _frozen_dict(out)
+    if isinstance(value, (list, tuple)):
+        items = []
+        for j, item in enumerate(value):
+            try:
+                items.append(_json_value(item, depth + 1))
+            except _NotJson as e:
+                e.where = f"[{j}]{e.where}"
+                raise
+        return _frozen_list(items)
+    if isinstance(value, str):
+        return str.__str__(value)
+    if isinstance(value, (int, float)) and not isinstance(value, bool):
+        return _json_value(int(value) if isinstance(value, int) else float(value), depth)
+    raise _NotJson(f"must hold only JSON values (finite numbers, strings, true/false, null, lists, "
+                   f"objects), got a {kind.__name__}")
+
+
+def plain(value: Any) -> Any:
+    """An extra value as plain dicts and lists, to be changed freely (a copy)."""
+    if isinstance(value, Mapping):
+        return {key: plain(item) for key, item in value.items()}
     if isinstance(value, list):
-        return FrozenList(_frozen_lists(item) for item in value)
-    if isinstance(value, dict):
-        return FrozenDict({key: _frozen_lists(item) for key, item in value.items()})
+        return [plain(item) for item in value]
     return value
 
 

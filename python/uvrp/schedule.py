@@ -17,9 +17,9 @@ from __future__ import annotations
 
 import heapq
 import math
-from collections.abc import Sequence
+from collections.abc import Iterable, Sequence
 from dataclasses import dataclass, field
-from typing import Protocol
+from typing import Any, Protocol
 
 from .errors import UvrpError
 from .limits import finite, shown, whole
@@ -136,23 +136,60 @@ class Scheduler:
         self.events: list[tuple[float, str, dict]] = []
         self._flights: dict[int, Flight] = {}
         self._next_id = 0
+        self.clock = -math.inf
+        self._trusted = type(backend) is IdealBackend  # ours (not a subclass): nothing to check
+        """The backend's time as last read and checked: finite, never going back, at least 0."""
 
     @property
     def done(self) -> bool:
         return all(d.landed for d in self.drones)
 
     def start(self) -> None:
+        self._read_clock()
+        for d in self.drones:
+            d.since = self.clock
         for k in range(len(self.drones)):
             self._next(k)
 
-    def finished(self, ids: Sequence[int]) -> None:
-        for fid in sorted(ids):  # a fixed order keeps runs reproducible
+    def finished(self, ids: Iterable[int]) -> int:
+        """Reacts to the flights `ids` (what the backend's `advance()` returned: flights under
+        way, each once) having finished at the backend's time now; returns how many there were."""
+        done = ids if self._trusted else self._checked_ids(ids)
+        if self._trusted:
+            self.clock = self.backend.now()
+        else:
+            self._read_clock()
+        for fid in sorted(done):  # a fixed order keeps runs reproducible
             self._finished(self._flights.pop(fid))
+        return len(done)
 
     @property
     def pending(self) -> frozenset[int]:
         """The ids of the flights and holds under way."""
         return frozenset(self._flights)
+
+    def _read_clock(self) -> None:
+        raw = self.backend.now()
+        t = raw if type(raw) is float else finite(raw)  # the common case without a call
+        if t is None or not max(self.clock, 0.0) <= t < math.inf:
+            raise UvrpError(f"backend: now() must give a finite time of at least 0 that never goes back, "
+                            f"got {shown(raw)}" + (f" after {shown(self.clock)}" if self.clock > -math.inf else ""))
+        self.clock = t
+
+    def _checked_ids(self, ids: Iterable[int]) -> list[int]:
+        try:
+            listed = iter(ids)
+        except TypeError:
+            raise UvrpError(f"backend: advance() must return a list of flight ids, got {shown(ids)}") from None
+        under_way = self._flights
+        out: list[int] = []
+        for fid in listed:  # one at a time: a repeat ends an endless iterator
+            number = fid if type(fid) is int else whole(fid)
+            if number is None or number not in under_way or number in out:
+                raise UvrpError(f"backend: advance() reported flight {shown(fid)}, which is not a flight under way"
+                                + (" (reported twice)" if number in out else ""))
+            out.append(number)
+        return out
 
     def timeline(self) -> Timeline:
         return Timeline(tuple(self.legs), tuple(self.start_time), tuple(self.end_time), tuple(self.finish))
@@ -170,11 +207,11 @@ class Scheduler:
             self.backend.fly(f)
 
     def _event(self, kind: str, **data) -> None:
-        self.events.append((self.backend.now(), kind, data))
+        self.events.append((self.clock, kind, data))
 
     def _leg(self, k: int, kind: str, mission: int | None, end: Point) -> None:
         d = self.drones[k]
-        t = self.backend.now()
+        t = self.clock
         if t > d.since or kind not in ("wait", "lift", "drop"):  # no empty waits and holds
             self.legs.append(Leg(k, kind, mission, d.since, t, d.position, end))
         d.since, d.position = t, end
@@ -192,7 +229,7 @@ class Scheduler:
 
     def _finished(self, f: Flight) -> None:
         p = self.problem
-        now = self.backend.now()
+        now = self.clock
         if f.kind == "empty":
             (k,) = f.drones
             i = f.mission
@@ -277,63 +314,48 @@ STALL_CALLS = 100_000
 
 def execute(problem: Problem, solution: Solution, backend: Backend, max_events: int | None = None) -> Scheduler:
     """Runs the plan on `backend` until every drone has landed; returns the scheduler (its
-    `timeline()` and `events`).
+    `timeline()` and `events`), whose times are the backend's clock.
 
     What the backend reports is checked: `advance()` must return ids of flights under way, each
-    once, and `now()` a finite time that never goes back. A backend whose clock stands still for
-    `STALL_CALLS` calls that finish nothing is stuck, and `max_events` (None: no limit) caps the
-    calls of `advance()`; each ends the run with a UvrpError instead of a loop for ever."""
+    once, and `now()` a finite time of at least 0 that never goes back. A backend whose clock
+    stands still for `STALL_CALLS` calls that finish nothing is stuck, and `max_events` (None: no
+    limit) caps the calls of `advance()`; each ends the run with a UvrpError, not a loop for ever.
+    What the backend's own methods raise reaches the caller as it is."""
     if max_events is not None:
         limit = whole(max_events)
         if limit is None or limit < 1:
             raise UvrpError(f"max_events: must be a whole number of at least 1 or None, got {shown(max_events)}")
         max_events = limit
     check_plan(problem, solution)
+    return _run(Scheduler(problem, solution, _checked_backend(backend)), max_events)
+
+
+def _checked_backend(backend: Any) -> Backend:
     for method in ("now", "fly", "hold", "land", "advance"):
-        if not callable(getattr(backend, method, None)):
-            raise UvrpError(f"backend: must have a method {method}() (see uvrp.schedule.Backend), got {shown(backend)}")
-    s = Scheduler(problem, solution, backend)
+        try:
+            usable = not isinstance(backend, type) and callable(getattr(backend, method))
+        except Exception:  # noqa: BLE001 - a __getattr__ may raise anything for a missing name
+            usable = False
+        if not usable:
+            raise UvrpError(f"backend: must be an object with a method {method}() (see uvrp.schedule.Backend), "
+                            f"got {shown(backend)}")
+    return backend
+
+
+def _run(s: Scheduler, max_events: int | None) -> Scheduler:
     s.start()
     steps = still = 0
-    clock = _clock(backend, -math.inf)
     while not s.done:
-        ids = _finished_ids(backend.advance(), s)
-        steps += 1
-        now = _clock(backend, clock)
-        still = still + 1 if not ids and now == clock else 0
-        clock = now
-        if still >= STALL_CALLS:
-            raise UvrpError(f"backend: {STALL_CALLS:,} calls of advance() finished no flight while its clock "
-                            f"stood at {shown(now)} s, with flights {sorted(s.pending)[:8]} under way")
-        s.finished(ids)
-        if max_events is not None and steps > max_events:
+        if max_events is not None and steps == max_events:
             raise UvrpError(f"the schedule did not finish within {max_events:,} events")
+        before = s.clock
+        finished = s.finished(s.backend.advance())
+        steps += 1
+        still = still + 1 if not finished and s.clock == before else 0
+        if still == STALL_CALLS:
+            raise UvrpError(f"backend: {STALL_CALLS:,} calls of advance() finished no flight while its clock "
+                            f"stood at {shown(s.clock)} s, with flights {sorted(s.pending)[:8]} under way")
     return s
-
-
-def _clock(backend: Backend, before: float) -> float:
-    raw = backend.now()
-    t = raw if type(raw) is float else finite(raw)  # the common case without a call
-    if t is None or not before <= t < math.inf:
-        raise UvrpError(f"backend: now() must give a finite time that never goes back, got "
-                        f"{shown(raw)} after {shown(before)}")
-    return t
-
-
-def _finished_ids(ids: object, s: Scheduler) -> list[int]:
-    try:
-        listed = list(ids)  # type: ignore[call-overload]
-    except TypeError:
-        raise UvrpError(f"backend: advance() must return a list of flight ids, got {shown(ids)}") from None
-    under_way = s._flights
-    out = []
-    for fid in listed:
-        number = fid if type(fid) is int else whole(fid)
-        if number is None or number not in under_way or number in out:
-            raise UvrpError(f"backend: advance() reported flight {shown(fid)}, which is not a flight under way"
-                            + (" (reported twice)" if number in out else ""))
-        out.append(number)
-    return out
 
 
 def predict(problem: Problem, solution: Solution) -> Timeline:
@@ -341,4 +363,4 @@ def predict(problem: Problem, solution: Solution) -> Timeline:
     check_plan(problem, solution)
     backend = IdealBackend(problem.speed, [d.depot for d in problem.drones])
     bound = 10 * (problem.num_missions * (problem.num_drones + 3) + problem.num_drones) + 10
-    return execute(problem, solution, backend, max_events=bound).timeline()
+    return _run(Scheduler(problem, solution, backend), bound).timeline()
