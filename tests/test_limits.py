@@ -12,7 +12,7 @@ import uvrp.bounds
 import uvrp.viewer
 from uvrp import UvrpError, generate, solve
 from uvrp.experiments import SerialRunner, pareto, table2
-from uvrp.limits import finite, whole
+from uvrp.limits import cut, finite, shown, whole
 
 
 class LyingFloat(float):
@@ -159,3 +159,21 @@ def test_numpy_bools_are_switches():
     assert checks.flag(np.bool_(False), "resume") is False
     with pytest.raises(UvrpError, match="resume: must be True or False"):
         checks.flag(1, "resume")
+
+
+def test_shown_is_one_short_line_whatever_the_value():
+    class Named:
+        pass
+
+    class Raising:
+        def __repr__(self):
+            raise ValueError("no")
+
+    for name in ("int", "str", "dict", "list", "bool"):
+        Named.__name__ = name  # reprlib picks its method by this name
+        assert shown(Named()).startswith("<test_limits.")  # not an error from the int method
+    assert "Raising" in shown([Raising()])
+    assert shown(np.eye(3)).count("\n") == 0 and len(shown(np.eye(3))) <= 60
+    assert shown([True, None, "a"], json_words=True) == '[true, null, "a"]'
+    assert cut(" " * 100_000 + "x") == " " * 57 + "..."
+    assert len(cut("line\n" * 1000)) == 60

@@ -104,3 +104,27 @@ def test_extra_keys_are_frozen_but_given_out_plain(line_pair):
     data["a"]["b"], data["l"][0] = 2, 3  # a copy of the user's own
     assert type(data["a"]) is dict and type(data["l"]) is list
     assert p.extra == {"a": {"b": 1}, "l": [1]}
+
+
+def test_extras_are_judged_as_they_will_be_written(line_pair):
+    class Sly(str):  # equal to nothing, so "capacity" in the fields would not find it
+        __hash__ = str.__hash__
+
+        def __eq__(self, other):
+            return False
+
+    class Liar(int):
+        def __int__(self):
+            return "not an int"
+
+    with pytest.raises(ProblemError, match="'capacity' is a field of its own"):
+        line_pair.replace(extra={Sly("capacity"): 99.0})
+    kept = line_pair.replace(extra={"a": Liar(3), "b": np.int64(4), "c": np.float32(0.5), "d": np.bool_(True)}).extra
+    assert kept == {"a": 3, "b": 4, "c": 0.5, "d": True} and [type(v) for v in kept.values()] == [int, int, float, bool]
+    with pytest.raises(ProblemError) as e:
+        line_pair.replace(extra={"k" * 5000: {"x" * 5000: float("nan")}})
+    assert len(str(e.value)) < 250
+    frozen = line_pair.replace(extra={"a": {"b": 1}, "l": [1]}).extra
+    for value in frozen.values():
+        with pytest.raises(TypeError, match="immutable"):
+            value.__class__ = dict if isinstance(value, dict) else list

@@ -10,7 +10,7 @@ from hypothesis import strategies as st
 from uvrp import evaluate, generate, solve
 import uvrp.schedule
 from uvrp.errors import UvrpError
-from uvrp.schedule import IdealBackend, execute, predict, queues
+from uvrp.schedule import IdealBackend, Scheduler, execute, predict, queues
 
 
 def _assert_matches_engine(problem, solution):
@@ -162,3 +162,28 @@ def test_an_endless_report_of_one_flight_is_an_error(tiny):
     with pytest.raises(UvrpError, match="reported twice"):
         execute(tiny, solve(tiny, solver="random", seed=0).solution,
                 Endless(tiny.speed, [d.depot for d in tiny.drones]))
+
+
+def test_only_predict_s_own_backend_goes_unchecked(tiny):
+    plan = solve(tiny, solver="random", seed=0).solution
+    depots = [d.depot for d in tiny.drones]
+    for speed in (-1.0, 0.0, float("nan"), "fast"):
+        with pytest.raises(UvrpError, match="IdealBackend: speed must be a number above 0"):
+            IdealBackend(speed, depots)
+    with pytest.raises(UvrpError, match="IdealBackend: no position for drone"):
+        execute(tiny, plan, IdealBackend(tiny.speed, []))
+    patched = IdealBackend(tiny.speed, depots)
+    readings = iter([0.0, 5.0, 1.0])
+    patched.now = lambda: next(readings)
+    with pytest.raises(UvrpError, match="never goes back"):
+        execute(tiny, plan, patched)
+    s = Scheduler(tiny, plan, IdealBackend(tiny.speed, depots))
+    s.start()
+    for report, message in (([12345], "not a flight under way"), (None, "must return a list")):
+        with pytest.raises(UvrpError, match=message):
+            s.finished(report)
+    with pytest.raises(UvrpError, match="backend: must be an object"):
+        Scheduler(tiny, plan, object())
+    zero = IdealBackend(tiny.speed, depots)
+    zero.now = lambda: -0.0 if zero.clock == 0.0 else zero.clock
+    assert all(math.copysign(1.0, leg.t0) == 1.0 for leg in execute(tiny, plan, zero).timeline().legs)

@@ -40,12 +40,15 @@ def shown(value: Any, json_words: bool = False) -> str:
     container bounded however large or self-similar it is (a YAML alias can make a small file
     stand for a huge list, which `repr` would write out in full). With `json_words`, strings,
     true, false and null are spelled as in JSON (for values read from a file)."""
-    return cut((_JsonShort() if json_words else _Short()).repr(value))
+    try:
+        return cut((_JsonShort() if json_words else _Short()).repr(value))
+    except Exception:  # noqa: BLE001 - a value whose own methods raise while it is shown
+        return f"a {type(value).__name__}"
 
 
 def cut(text: str) -> str:
     """`text` on one line of at most 60 characters, so that an error message stays one line."""
-    text = _LINE_BREAKS.sub(" ", text)
+    text = _LINE_BREAKS.sub(" ", text[:1000])  # cut first: the pattern is slow on long runs of spaces
     return text if len(text) <= 60 else text[:57] + "..."
 
 
@@ -64,6 +67,13 @@ class _Short(reprlib.Repr):
     def __init__(self) -> None:
         super().__init__()
         self.maxlevel, self.maxlist, self.maxtuple, self.maxdict, self.maxstring, self.maxother = 3, 4, 4, 4, 40, 40
+
+    def repr1(self, x: Any, level: int) -> str:
+        # reprlib picks a method by the class's name; a class of one's own named "int" would get
+        # the int method, so only the builtins (and reprlib's own modules') are picked by name
+        if type(x).__module__ not in ("builtins", "collections", "array"):
+            return self.repr_instance(x, level)
+        return super().repr1(x, level)
 
     def repr_int(self, x: int, level: int) -> str:
         return _huge(x) if abs(x) >= 10**16 else repr(x)

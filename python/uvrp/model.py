@@ -7,11 +7,12 @@ existence is feasible, and its engine twin is built once and shared by every cal
 from __future__ import annotations
 
 import dataclasses
-import json
 from collections.abc import Iterable, Mapping, Sequence, Set
 from dataclasses import dataclass, field
 from types import MappingProxyType
 from typing import Any
+
+import numpy as np
 
 from . import _engine
 from .errors import ProblemError, SolutionError
@@ -70,7 +71,7 @@ class FrozenDict(dict):
     `uvrp.io.problem_to_dict` gives plain dicts and lists back."""
 
     __slots__ = ()
-    __init__ = __setitem__ = __delitem__ = __ior__ = _refuse  # type: ignore[assignment]
+    __init__ = __setitem__ = __delitem__ = __ior__ = __setattr__ = __delattr__ = _refuse  # type: ignore[assignment]
     clear = pop = popitem = setdefault = update = _refuse  # type: ignore[assignment]
 
     def __reduce__(self) -> tuple[Any, ...]:  # pickle and copy would set the items one by one
@@ -81,7 +82,7 @@ class FrozenList(list):
     """A JSON list inside an extra key: a list that refuses every change (see `FrozenDict`)."""
 
     __slots__ = ()
-    __init__ = __setitem__ = __delitem__ = __iadd__ = __imul__ = _refuse  # type: ignore[assignment]
+    __init__ = __setitem__ = __delitem__ = __iadd__ = __imul__ = __setattr__ = __delattr__ = _refuse  # type: ignore[assignment]
     append = extend = insert = remove = pop = clear = sort = reverse = _refuse  # type: ignore[assignment]
 
     def __reduce__(self) -> tuple[Any, ...]:
@@ -115,19 +116,20 @@ def _frozen(extra: Mapping[str, Any] | None, fields: frozenset[str], where: str 
         return _NO_EXTRA  # shared: most missions have none
     if not isinstance(extra, Mapping):
         raise ProblemError(f"{where}: must be a mapping of extra keys, got {type(extra).__name__}")
-    for key in extra:
-        if not isinstance(key, str):
-            raise ProblemError(f"{where}: keys must be strings, got {shown(key)}")
+    try:
+        kept = _json_value(extra, 0)
+    except _NotJson as e:
+        path = e.where if len(e.where) <= 100 else e.where[:40] + "..." + e.where[-57:]
+        raise ProblemError(f"{where}{path}: {e.reason}") from None
+    for key in kept:  # the keys as they will be written (a str subclass may compare otherwise)
         if key in fields:
             raise ProblemError(f"{where}: {key!r} is a field of its own, not an extra key")
-    try:
-        return MappingProxyType(_json_value(extra, 0))
-    except _NotJson as e:
-        raise ProblemError(f"{where}{e.where}: {e.reason}") from None
+    return MappingProxyType(kept)
 
 
 def _json_value(value: Any, depth: int) -> Any:
-    """`value` checked as a JSON value and frozen; `_NotJson` naming where it is not."""
+    """`value` checked as a JSON value and frozen, with plain str, int and float for their
+    subclasses and numpy's scalars; `_NotJson` naming where it is not."""
     kind = type(value)
     if kind is str or value is None or kind is bool:
         return value
@@ -140,16 +142,18 @@ def _json_value(value: Any, depth: int) -> Any:
     if depth > EXTRA_DEPTH:
         raise _NotJson(f"nested more than {EXTRA_DEPTH} levels deep (a circular value is)")
     if isinstance(value, Mapping):
-        out = {}
+        out, count = {}, 0
         for key, item in value.items():
             if not isinstance(key, str):
                 raise _NotJson(f"keys must be strings, got {shown(key)}")
-            key = str.__str__(key)
+            key, count = str.__str__(key), count + 1
             try:
                 out[key] = _json_value(item, depth + 1)
             except _NotJson as e:
-                e.where = f"[{key!r}]{e.where}"
+                e.where = f"[{shown(key)}]{e.where}"
                 raise
+        if len(out) != count:
+            raise _NotJson("two keys are one string once written")
         return _frozen_dict(out)
     if isinstance(value, (list, tuple)):
         items = []
@@ -162,8 +166,12 @@ def _json_value(value: Any, depth: int) -> Any:
         return _frozen_list(items)
     if isinstance(value, str):
         return str.__str__(value)
-    if isinstance(value, (int, float)) and not isinstance(value, bool):
-        return _json_value(int(value) if isinstance(value, int) else float(value), depth)
+    if isinstance(value, np.generic) and isinstance(value.item(), (bool, int, float, str)):
+        return _json_value(value.item(), depth)
+    if isinstance(value, int):  # the int's own value, whatever a subclass's __int__ says
+        return _json_value(int.__int__(value), depth)
+    if isinstance(value, float):
+        return _json_value(float.__float__(value), depth)
     raise _NotJson(f"must hold only JSON values (finite numbers, strings, true/false, null, lists, "
                    f"objects), got a {kind.__name__}")
 

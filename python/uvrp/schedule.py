@@ -122,10 +122,13 @@ class Scheduler:
     """The event-driven executor. `start()` issues the first flights; `finished(ids)` reacts to
     flights the backend reports done and issues the next ones. `done` once every drone landed."""
 
-    def __init__(self, problem: Problem, solution: Solution, backend: Backend) -> None:
+    def __init__(self, problem: Problem, solution: Solution, backend: Backend, *, _trusted: bool = False) -> None:
+        if not _trusted:  # `predict`, with the backend it made itself, has nothing to check
+            _checked_backend(backend)
         self.problem = problem
         self.solution = solution
         self.backend = backend
+        self._trusted = _trusted
         self.drones = [_Drone(q, d.depot) for q, d in zip(queues(problem, solution), problem.drones)]
         m = problem.num_missions
         self.arrived: list[set[int]] = [set() for _ in range(m)]
@@ -137,7 +140,6 @@ class Scheduler:
         self._flights: dict[int, Flight] = {}
         self._next_id = 0
         self.clock = -math.inf
-        self._trusted = type(backend) is IdealBackend  # ours (not a subclass): nothing to check
         """The backend's time as last read and checked: finite, never going back, at least 0."""
 
     @property
@@ -174,7 +176,7 @@ class Scheduler:
         if t is None or not max(self.clock, 0.0) <= t < math.inf:
             raise UvrpError(f"backend: now() must give a finite time of at least 0 that never goes back, "
                             f"got {shown(raw)}" + (f" after {shown(self.clock)}" if self.clock > -math.inf else ""))
-        self.clock = t
+        self.clock = t + 0.0  # -0.0 as 0.0
 
     def _checked_ids(self, ids: Iterable[int]) -> list[int]:
         try:
@@ -279,11 +281,24 @@ class IdealBackend:
     clock: float = 0.0
     _due: list[tuple[float, int]] = field(default_factory=list)
 
+    def __post_init__(self) -> None:
+        speed = finite(self.speed)
+        if speed is None or speed <= 0.0:
+            raise UvrpError(f"IdealBackend: speed must be a number above 0, got {shown(self.speed)}")
+        self.speed = speed
+        try:
+            self.positions = [(float(x), float(y)) for x, y in self.positions]
+        except Exception:  # noqa: BLE001 - anything that is not a list of pairs of numbers
+            raise UvrpError(f"IdealBackend: positions must be (x, y) points, one per drone, got "
+                            f"{shown(self.positions)}") from None
+
     def now(self) -> float:
         return self.clock
 
     def fly(self, flight: Flight) -> None:
         k = flight.drones[0]
+        if k >= len(self.positions):
+            raise UvrpError(f"IdealBackend: no position for drone {k} ({len(self.positions)} positions)")
         t = self.clock + math.dist(self.positions[k], flight.target) / self.speed
         for member in flight.drones:
             self.positions[member] = flight.target
@@ -326,8 +341,7 @@ def execute(problem: Problem, solution: Solution, backend: Backend, max_events: 
         if limit is None or limit < 1:
             raise UvrpError(f"max_events: must be a whole number of at least 1 or None, got {shown(max_events)}")
         max_events = limit
-    check_plan(problem, solution)
-    return _run(Scheduler(problem, solution, _checked_backend(backend)), max_events)
+    return _run(Scheduler(problem, solution, backend), max_events)
 
 
 def _checked_backend(backend: Any) -> Backend:
@@ -363,4 +377,4 @@ def predict(problem: Problem, solution: Solution) -> Timeline:
     check_plan(problem, solution)
     backend = IdealBackend(problem.speed, [d.depot for d in problem.drones])
     bound = 10 * (problem.num_missions * (problem.num_drones + 3) + problem.num_drones) + 10
-    return _run(Scheduler(problem, solution, backend), bound).timeline()
+    return _run(Scheduler(problem, solution, backend, _trusted=True), bound).timeline()
