@@ -97,7 +97,7 @@ fn check_point(name: &str, p: Point) -> Result<(), ProblemError> {
     } else {
         Err(ProblemError(format!(
             "{name}: coordinates must be finite numbers within +-{} m, got [{}, {}]",
-            short(MAX_COORDINATE), p[0], p[1]
+            short(MAX_COORDINATE), shown(p[0]), shown(p[1])
         )))
     }
 }
@@ -370,6 +370,8 @@ mod tests {
         let field = |r: Result<Problem, ProblemError>| r.unwrap_err().0.split(':').next().unwrap_or("").to_string();
         assert_eq!(field(one([2e154, 0.0], [0.0, 0.0], 1.0, 1.0, 1.0, 0.0)), "drones[0].depot");
         assert_eq!(field(one([0.0, 0.0], [-1e308, 0.0], 1.0, 1.0, 1.0, 0.0)), "missions[0].pickup");
+        let long = one([0.0, 0.0], [-1e308, 0.0], 1.0, 1.0, 1.0, 0.0).unwrap_err().0;
+        assert!(long.ends_with("got [-1e308, 0]"), "{long}"); // not 309 digits
         assert_eq!(field(one([0.0, 0.0], [1.0, 0.0], 1.0, 1.0, 1e-320, 0.0)), "speed");
         assert_eq!(field(one([0.0, 0.0], [1.0, 0.0], 1.0, 1e-320, 1.0, 0.0)), "capacity");
         assert_eq!(field(one([0.0, 0.0], [1.0, 0.0], 1e300, 1.0, 1.0, 0.0)), "missions[0].weight");
