@@ -10,7 +10,7 @@ order, no drone ever waits for a mission that waits for it.
 A backend needs four things (see `Backend`): start a flight of one drone or a lifted group to a
 point, hold drones in place for a while, land a drone, and advance its clock, reporting which
 flights have finished. `predict` runs the scheduler on `IdealBackend`, whose flights take exactly
-distance / speed: its timeline is the engine's evaluation, event by event.
+distance / speed: its timeline is the engine's evaluation, event by event (to rounding).
 """
 
 from __future__ import annotations
@@ -120,7 +120,8 @@ class _Drone:
 
 class Scheduler:
     """The event-driven executor. `start()` issues the first flights; `finished(ids)` reacts to
-    flights the backend reports done and issues the next ones. `done` once every drone landed."""
+    flights the backend reports done and issues the next ones. `done` once every drone landed.
+    What the backend reports is checked (see `execute`)."""
 
     def __init__(self, problem: Problem, solution: Solution, backend: Backend, *, _trusted: bool = False) -> None:
         if not _trusted:  # `predict`, with the backend it made itself, has nothing to check
