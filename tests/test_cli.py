@@ -137,3 +137,10 @@ def test_a_reader_that_leaves_ends_the_command_quietly(tmp_path):
     child.stdout.close()
     _, err = child.communicate(timeout=60)
     assert (child.returncode, err) == (141, b"")
+
+
+def test_an_output_name_ending_in_a_separator_is_refused(tmp_path, capsys):
+    with pytest.raises(SystemExit) as e:
+        main(["generate", "-o", str(tmp_path / "new") + "/"])
+    assert e.value.code == 2 and "names a folder" in capsys.readouterr().err
+    assert not (tmp_path / "new").exists()

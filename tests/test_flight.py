@@ -12,6 +12,7 @@ import sys
 import threading
 from contextlib import ExitStack
 
+import numpy as np
 import pytest
 import yaml
 
@@ -289,3 +290,20 @@ def test_a_fleet_file_nested_too_deeply_is_one_line_error(tmp_path, plan):
     (tmp_path / "deep.yaml").write_text("robots: " + "[" * 5000 + "]" * 5000 + "\n")
     with pytest.raises(UvrpError, match="not a (YAML|fleet) file"):
         read_fleet(tmp_path / "deep.yaml", plan[0])
+
+
+def test_fly_refuses_another_problem_s_fleet_and_unclear_switches(plan):
+    p, s = plan
+    uris = ["radio://0/80/2M/E7E7E7E701", "radio://0/80/2M/E7E7E7E702", "radio://0/80/2M/E7E7E7E703"]
+    other = generate("paper", 3, 6, 7, min_depot_separation=0.6)
+    smaller = generate("paper", 2, 6, 5, min_depot_separation=0.6)
+    own = fleet_from_dict(fleet_dict(p, uris), p)
+    refused = [(dict(fleet=fleet_from_dict(fleet_dict(other, uris), other)), "does not stand on drones"),
+               (dict(fleet=fleet_from_dict(fleet_dict(smaller, uris[:2]), smaller)), "2 robots for 3 drones"),
+               (dict(fleet=None), "fleet: must be a uvrp.flight.Fleet"),
+               (dict(fleet=own, dry_run=None), "dry_run: must be true or false"),
+               (dict(fleet=own, config={}), "config: must be a uvrp.sim.SimConfig")]
+    for args, message in refused:
+        with pytest.raises(UvrpError, match=message):
+            fly(p, s, **{"dry_run": True, **args})
+    assert fly(p, s, own, dry_run=np.bool_(True), seed=np.int64(1)).report.delivered == p.num_missions

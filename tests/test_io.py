@@ -4,7 +4,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from uvrp import ProblemError, SolutionError, generate
+from uvrp import ProblemError, SolutionError, UvrpError, generate
 from uvrp.io import (
     JSON_LINE,
     json_text,
@@ -146,3 +146,9 @@ def test_numbers_read_the_same_whichever_way_they_are_written():
     as_floats["missions"][0]["label"] = "three keys, one of them not the weight"
     with pytest.raises(ProblemError, match=r"missions\[0\]"):
         problem_from_dict(as_floats)
+
+
+def test_a_name_ending_in_a_separator_is_a_folder_not_a_file(tmp_path):
+    with pytest.raises(UvrpError, match="names a folder"):
+        write_problem(str(tmp_path / "new") + "/", generate(drones=2, missions=2, seed=1))
+    assert not (tmp_path / "new").exists()

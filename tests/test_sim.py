@@ -3,6 +3,7 @@ import math
 import subprocess
 import sys
 
+import numpy as np
 import pytest
 
 from uvrp import Drone, Mission, Problem, UvrpError, generate, solve
@@ -296,3 +297,19 @@ def test_a_ctrl_c_while_the_simulators_load_still_says_so():
             "    time.sleep(30)\n")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=60)
     assert (out.returncode, out.stderr) == (130, "uvrp: interrupted\n")
+
+
+def test_a_plan_too_long_to_sample_is_refused_before_flying():
+    far = 1e6  # a 10 s plan at a speed no drone has: millions of path samples
+    p = Problem(drones=(Drone((0.0, 0.0)), Drone((1.0, 0.0))), missions=(Mission((far, 0.0), (far, far), 1.0),),
+                speed=far / 3)
+    with pytest.raises(UvrpError, match="path samples at step_m = 0.1 m; the simulator takes at most 500,000"):
+        simulate(p, solve(p, seed=1, max_iterations=10).solution)
+
+
+def test_numpy_numbers_are_numbers_to_the_simulator():
+    p = generate("paper", 2, 2, 4, min_depot_separation=0.6)
+    s = solve(p, seed=1, max_iterations=100).solution
+    config = SimConfig(dt=np.float32(0.025), commit_s=np.int64(0))
+    assert type(config.dt) is float and config.dt == pytest.approx(0.025)
+    assert simulate(p, s, config, seed=np.int64(3)).report.delivered == 2

@@ -1,5 +1,7 @@
+import numpy as np
 import pytest
 
+from uvrp.errors import UvrpError
 from uvrp.stats import mean_ci, t_quantile
 
 
@@ -26,8 +28,17 @@ def test_two_values_use_one_degree_of_freedom():
     assert mean == 2.0 and half == pytest.approx(12.7062 * 2**0.5 / 2**0.5, rel=1e-4)
 
 
-@pytest.mark.parametrize("call", [lambda: mean_ci([]), lambda: mean_ci([1.0, 2.0], confidence=1.0),
-                                  lambda: mean_ci([1.0, 2.0], confidence=0.0), lambda: t_quantile(0.975, 0)])
-def test_meaningless_requests_are_refused(call):
-    with pytest.raises(ValueError):
+@pytest.mark.parametrize("call, field", [
+    (lambda: mean_ci([]), "values"), (lambda: mean_ci([1.0, 2.0], confidence=1.0), "confidence"),
+    (lambda: mean_ci([1.0, 2.0], confidence=0.0), "confidence"), (lambda: t_quantile(0.975, 0), "dof"),
+    (lambda: mean_ci([float("nan"), 1.0]), "values"), (lambda: mean_ci([1.0, 2.0], None), "confidence"),
+    (lambda: mean_ci(5), "values"), (lambda: t_quantile(1, 2), "p"), (lambda: t_quantile(1.5, 3), "p"),
+    (lambda: t_quantile(0.975, 2.5), "dof"), (lambda: t_quantile(0.975, True), "dof")])
+def test_meaningless_requests_are_refused(call, field):
+    with pytest.raises(UvrpError, match=f"^{field}: "):
         call()
+
+
+def test_numpy_values_are_numbers():
+    assert mean_ci(np.array([1.0, 3.0])) == mean_ci([1, 3])
+    assert t_quantile(np.float64(0.975), np.int64(4)) == t_quantile(0.975, 4)

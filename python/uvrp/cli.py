@@ -43,9 +43,12 @@ def _integer(lo: int, hi: int) -> Any:
 
 
 def _path(text: str) -> Path:
-    """A file name; an empty one is refused (as a Path it would be ".", this folder)."""
+    """A file name; an empty one is refused (as a Path it would be ".", this folder), and so is
+    one ending in a separator (a folder's name, which Path would make a file's)."""
     if not text:
         raise argparse.ArgumentTypeError("an empty file name")
+    if text.endswith(os.sep) or os.altsep and text.endswith(os.altsep):
+        raise argparse.ArgumentTypeError(f"{text!r:.60} names a folder (it ends in {os.sep}), not a file")
     return Path(text)
 
 

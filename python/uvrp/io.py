@@ -90,6 +90,16 @@ def as_path(path: Any) -> Path:
     return Path(name)
 
 
+def as_file_path(path: Any) -> Path:
+    """`as_path` for a file to be written: a name ending in a separator names a folder (Path
+    would drop the separator and write a file of that name)."""
+    name = as_path(path)
+    raw = os.fspath(path)
+    if raw.endswith(os.sep) or os.altsep and raw.endswith(os.altsep):
+        raise UvrpError(f"{raw}: names a folder (it ends in {os.sep}), not a file to write")
+    return name
+
+
 class _RepeatedKey(Exception):
     pass
 
@@ -163,7 +173,7 @@ def write_bytes(path: str | os.PathLike[str], data: bytes) -> Path:
     /dev/null or /dev/stdout, a FIFO) is written into directly, since it cannot be replaced.
     What it refuses is refused by `check_writable` too, before any work.
     """
-    path = as_path(path)
+    path = as_file_path(path)
     target, mode = writable_target(path)
     try:
         if mode is not None and not stat.S_ISREG(mode):
@@ -203,7 +213,7 @@ def check_writable(path: str | os.PathLike[str], option: str) -> None:
     """Refuses now, before the work whose result goes there, what writing `path` would refuse
     at the end: a folder, a read-only file, a link into a missing folder, or a place under a
     file. The message starts with `option`."""
-    path = as_path(path)
+    path = as_file_path(path)
     try:
         if str(path) == "":
             raise UvrpError("an empty name")

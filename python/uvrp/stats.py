@@ -6,12 +6,20 @@ import math
 from collections.abc import Sequence
 from statistics import NormalDist, fmean, stdev
 
+from .errors import UvrpError
+from .limits import finite, shown, whole
+
 
 def t_quantile(p: float, dof: int) -> float:
     """Quantile of Student's t: exact for 1 and 2 degrees of freedom, otherwise the
     Cornish-Fisher expansion (error below 1e-3 from 3 degrees of freedom on, for p <= 0.995)."""
-    if dof < 1:
-        raise ValueError("dof: must be at least 1")
+    dof_ = whole(dof)
+    if dof_ is None or dof_ < 1:
+        raise UvrpError(f"dof: must be a whole number of at least 1, got {shown(dof)}")
+    q = finite(p)
+    if q is None or not 0.0 < q < 1.0:
+        raise UvrpError(f"p: must be a probability in (0, 1), got {shown(p)}")
+    p, dof = q, dof_
     if dof == 1:
         return math.tan(math.pi * (p - 0.5))
     if dof == 2:
@@ -29,10 +37,16 @@ def t_quantile(p: float, dof: int) -> float:
 
 def mean_ci(values: Sequence[float], confidence: float = 0.95) -> tuple[float, float]:
     """Mean and the half-width of its two-sided confidence interval (0 for one value)."""
-    if not values:
-        raise ValueError("values: empty")
-    if not 0.0 < confidence < 1.0:
-        raise ValueError(f"confidence: must be in (0, 1), got {confidence}")
+    try:
+        numbers = [finite(v) for v in values]
+    except TypeError:
+        raise UvrpError(f"values: must be a sequence of numbers, got {shown(values)}") from None
+    if not numbers or None in numbers:
+        raise UvrpError(f"values: must be one or more finite numbers, got {shown(values)}")
+    level = finite(confidence)
+    if level is None or not 0.0 < level < 1.0:
+        raise UvrpError(f"confidence: must be in (0, 1), got {shown(confidence)}")
+    values, confidence = numbers, level
     mean = fmean(values)
     if len(values) < 2:
         return mean, 0.0

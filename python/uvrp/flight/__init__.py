@@ -14,6 +14,8 @@ from collections.abc import Callable
 from dataclasses import dataclass, replace
 from pathlib import Path
 
+from ..errors import UvrpError
+from ..limits import flag, shown
 from ..model import Problem, Solution, check_plan
 from ..sim import SimConfig, SimReport, simulate
 from ..sim import crazyflie as cf_params
@@ -55,11 +57,19 @@ def fly(problem: Problem, solution: Solution, fleet: Fleet, *, dry_run: bool = F
     conditions of the coordination not met) and `FlightAbort` when the flight was ended for
     safety (after landing every drone it could reach); Ctrl-C lands every drone, then raises
     KeyboardInterrupt."""
-    cfg = config or flight_config()
-    air = cfg.airspace()
     check_plan(problem, solution)
+    if not isinstance(fleet, Fleet):
+        raise UvrpError(f"fleet: must be a uvrp.flight.Fleet (see read_fleet), got {type(fleet).__name__}")
+    fleet.check(problem)
+    dry = flag(dry_run)
+    if dry is None:
+        raise UvrpError(f"dry_run: must be true or false, got {shown(dry_run)}")
+    cfg = flight_config() if config is None else config
+    if not isinstance(cfg, SimConfig):
+        raise UvrpError(f"config: must be a uvrp.sim.SimConfig (see flight_config) or None, got {type(cfg).__name__}")
+    air = cfg.airspace()
     fence = Fence.around(problem, air.cruise_m + air.clearance_m)
-    if dry_run:
+    if dry:
         world = DryRunWorld(fleet, problem, cfg.dt, fence, cf_params.RADIUS_M)
     else:
         from ..coordination.safety import check_conditions

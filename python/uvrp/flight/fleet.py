@@ -52,6 +52,17 @@ class Fleet:
     def uri(self, drone: int) -> str:
         return self.robots[drone].uri
 
+    def check(self, problem: Problem, where: str = "fleet") -> None:
+        """This fleet flies `problem`: one robot per drone, robot k on drone k's depot (what
+        `fleet_from_dict` gives; another problem's fleet would fly from other places)."""
+        if len(self.robots) != problem.num_drones:
+            raise UvrpError(f"{where}: {len(self.robots)} robots for {problem.num_drones} drones; "
+                            "this fleet was read for another problem")
+        for k, (r, d) in enumerate(zip(self.robots, problem.drones)):
+            if math.dist(d.depot, r.initial_position[:2]) > DEPOT_TOLERANCE_M:
+                raise UvrpError(f"{where}: robots.{r.name} does not stand on drones[{k}]'s depot (within "
+                                f"{DEPOT_TOLERANCE_M} m); this fleet was read for another problem")
+
 
 def read_fleet(path: str | Path, problem: Problem) -> Fleet:
     """Reads a fleet file and gives each drone of `problem` the robot on its depot; one-line

@@ -18,7 +18,7 @@ from ..io import problem_to_dict, write_json
 from ..limits import MAX_SEED
 from ..callbacks import check_callback
 from ..model import Problem, Solution, check_plan
-from .config import MAX_SIM_TIME_S, SimConfig
+from .config import MAX_PATH_SAMPLES, MAX_SIM_TIME_S, SimConfig
 from .flight import fly
 from .jams import summary as jam_summary
 
@@ -118,7 +118,7 @@ def simulate(problem: Problem, solution: Solution, config: SimConfig = SimConfig
     flying, a problem outside the conditions of `uvrp.coordination.safety`.
     `progress(simulated_s, predicted_s)` is called about once per simulated second. `world`:
     fly in this world instead (`uvrp.flight`: real Crazyflies, or a dry run)."""
-    check_int("seed", seed, 0, MAX_SEED)
+    seed = check_int("seed", seed, 0, MAX_SEED)
     check_plan(problem, solution)
     if not isinstance(config, SimConfig):
         raise UvrpError(f"config: must be a uvrp.sim.SimConfig, got {type(config).__name__}")
@@ -129,6 +129,11 @@ def simulate(problem: Problem, solution: Solution, config: SimConfig = SimConfig
     if predicted.time > MAX_SIM_TIME_S / 3:
         raise UvrpError(f"simulate: the plan takes {predicted.time:.0f} s (predicted); the simulator flies plans "
                         f"of at most {MAX_SIM_TIME_S / 3:.0f} s")
+    samples = predicted.distance / config.step_m
+    if samples > MAX_PATH_SAMPLES:
+        raise UvrpError(f"simulate: the plan flies {predicted.distance:.4g} m, {samples:.3g} path samples at step_m = "
+                        f"{config.step_m:g} m; the simulator takes at most {MAX_PATH_SAMPLES:,} (a larger step_m "
+                        "samples less)")
     detour.seed(seed)
     cfg = config
     if cfg.max_time_s is None:

@@ -8,7 +8,7 @@ from ..coordination.agent import AgentConfig
 from ..coordination.safety import Airspace
 from ..errors import UvrpError
 from . import crazyflie
-from ..limits import shown
+from ..limits import finite, shown
 
 #: The margin for each kind of dynamics: the single integrator tracks exactly (a centimetre for
 #: rounding); the quadrotor's covers twice its worst tracking error (see `SETTLE_S` and
@@ -27,6 +27,11 @@ ALTITUDE_M = {"integrator": crazyflie.ALTITUDE_M, "quadrotor": 0.7}
 
 #: Longest flight the simulator runs (simulated seconds): beyond it a run would take hours.
 MAX_SIM_TIME_S = 4 * 3600.0
+#: Most points the planner may sample along a plan's paths (its length over `step_m`). Memory
+#: grows with them (a review measured 1.7 GB for a plan of 7e5 m at 0.1 m, flown in 10 s at a
+#: speed no drone has). 20 Crazyflies at 0.5 m/s for the longest plan simulated, 1,600 s, fly
+#: 16 km: 160,000 samples at the default step.
+MAX_PATH_SAMPLES = 500_000
 
 
 @dataclass(frozen=True)
@@ -84,8 +89,10 @@ class SimConfig:
             value = getattr(self, name)
             if value is None and name in ("max_time_s", "margin_m", "altitude_m", "settle_s"):
                 continue
-            if isinstance(value, bool) or not isinstance(value, (int, float)) or not lo <= value <= hi:
+            number = finite(value)
+            if number is None or not lo <= number <= hi:
                 raise UvrpError(f"SimConfig.{name}: must be a number in [{lo:g}, {hi:g}], got {shown(value)}")
+            object.__setattr__(self, name, number)  # numpy's numbers as floats (the log is JSON)
         for name in ("gui", "interaction"):
             if not isinstance(getattr(self, name), bool):
                 raise UvrpError(f"SimConfig.{name}: must be true or false, got {shown(getattr(self, name))}")
