@@ -29,8 +29,8 @@ ALTITUDE_M = {"integrator": crazyflie.ALTITUDE_M, "quadrotor": 0.7}
 MAX_SIM_TIME_S = 4 * 3600.0
 #: Most points the planner may sample along a plan's paths (its length over `step_m`). Memory
 #: grows with them (a review measured 1.7 GB for a plan of 7e5 m at 0.1 m, flown in 10 s at a
-#: speed no drone has). 20 Crazyflies at 0.5 m/s for the longest plan simulated, 1,600 s, fly
-#: 16 km: 160,000 samples at the default step.
+#: speed no drone has). 20 drones at the paper's 0.5 m/s for the longest plan simulated, 4,800 s,
+#: fly at most 48 km: 480,000 samples at the default step.
 MAX_PATH_SAMPLES = 500_000
 
 
