@@ -1,6 +1,8 @@
-"""What a callback's answer means, one rule for every callback of the API (`progress` of
-`solve`, `proceed` of `lower_bound`): returning False stops the work (numpy's False too);
-anything else goes on, None included, so a callback that only reports need not return."""
+"""What a callback's answer means, one rule for every callback of the API that can stop its
+work (`progress` of `solve`, `proceed` of `lower_bound`): returning False stops the work
+(numpy's False too); anything else goes on, None included, so a callback that only reports
+need not return. The `progress` of `uvrp.sim.simulate` and `uvrp.flight.fly` only reports: a
+flight is not left half-flown, and its answer is ignored."""
 
 from __future__ import annotations
 

@@ -116,7 +116,8 @@ def simulate(problem: Problem, solution: Solution, config: SimConfig = SimConfig
     """Flies `solution` in a headless PyBullet world (config.gui for a window), with the drones'
     dynamics of `config.dynamics`. Refuses, before
     flying, a problem outside the conditions of `uvrp.coordination.safety`.
-    `progress(simulated_s, predicted_s)` is called about once per simulated second. `world`:
+    `progress(simulated_s, predicted_s)` is called about once per simulated second; it only
+    reports (what it returns is ignored: a flight is not left half-flown). `world`:
     fly in this world instead (`uvrp.flight`: real Crazyflies, or a dry run)."""
     seed = check_int("seed", seed, 0, MAX_SEED)
     check_plan(problem, solution)
