@@ -20,7 +20,7 @@ from .errors import UvrpError
 from .evaluation import DEFAULT_MU, evaluate
 from .generate import MAX_DRONES, MAX_MISSIONS, PRESETS, generate
 from .limits import MAX_COUNT, MAX_SEED, MAX_TIME_LIMIT_S
-from .io import check_writable, json_text, problem_to_dict, read_problem, read_solution, write_json, write_problem, write_solution
+from .io import check_writable, json_text, names_folder, problem_to_dict, read_problem, read_solution, write_json, write_problem, write_solution
 from .progress import JobBar, SimBar, SolverBar, bar
 from .solve import DEFAULT_SOLVER, SOLVERS, solve
 
@@ -47,7 +47,7 @@ def _path(text: str) -> Path:
     one ending in a separator (a folder's name, which Path would make a file's)."""
     if not text:
         raise argparse.ArgumentTypeError("an empty file name")
-    if text.endswith(os.sep) or os.altsep and text.endswith(os.altsep):
+    if names_folder(text):
         raise argparse.ArgumentTypeError(f"{text!r:.60} names a folder (it ends in {os.sep}), not a file")
     return Path(text)
 

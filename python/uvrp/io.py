@@ -8,7 +8,6 @@ import json
 import math
 import os
 import stat
-import sys
 import tempfile
 from collections.abc import Callable, Mapping
 from pathlib import Path
@@ -90,12 +89,17 @@ def as_path(path: Any) -> Path:
     return Path(name)
 
 
+def names_folder(name: str) -> bool:
+    """Whether `name` ends in a path separator, as only a folder's name does."""
+    return name.endswith(os.sep) or bool(os.altsep) and name.endswith(os.altsep)  # type: ignore[arg-type]
+
+
 def as_file_path(path: Any) -> Path:
     """`as_path` for a file to be written: a name ending in a separator names a folder (Path
     would drop the separator and write a file of that name)."""
     name = as_path(path)
     raw = os.fspath(path)
-    if raw.endswith(os.sep) or os.altsep and raw.endswith(os.altsep):
+    if names_folder(raw):
         raise UvrpError(f"{raw}: names a folder (it ends in {os.sep}), not a file to write")
     return name
 
