@@ -9,7 +9,7 @@ and vertically (z); with no hover at a turn, and with the hover `SimConfig` give
 each pickup and drop (`SETTLE_S`). Printed: the worst error per direction, and overall, against
 the half margin the safety argument needs (e <= margin / 2).
 
-    .venv/bin/python benchmarks/bench_tracking.py [--turns 6] [--hovers 0 0.5]
+    .venv/bin/python benchmarks/bench_tracking.py [--turns 6] [--hovers 0 0.5] [--dts 0.025]
 """
 
 from __future__ import annotations
@@ -50,35 +50,40 @@ def zigzag(direction: tuple[float, float, float], period: float, turns: int, hov
     return Trajectory(tuple(times), tuple(tuple(q) for q in points))
 
 
-def worst(job: tuple[str, float, int, float]) -> tuple[str, float, float, float]:
+def worst(job: tuple[str, float, int, float, float]) -> tuple[str, float, float, float, float]:
     from uvrp.sim.quadrotor import tracking_error
 
-    name, period, turns, hover = job
-    return name, period, hover, tracking_error(zigzag(DIRECTIONS[name], period, turns, hover))
+    name, period, turns, hover, dt = job
+    return name, period, hover, dt, tracking_error(zigzag(DIRECTIONS[name], period, turns, hover), dt=dt)
 
 
 def main() -> None:
     from uvrp.experiments.runners import ProcessRunner
-    from uvrp.sim.config import MARGIN_M, SETTLE_S
+    from uvrp.sim.config import MARGIN_M, SETTLE_S, SimConfig
 
     ap = argparse.ArgumentParser()
     ap.add_argument("--turns", type=argtypes.count, default=6)
     ap.add_argument("--hovers", type=argtypes.pause, nargs="+", default=[0.0, SETTLE_S["quadrotor"]])
+    ap.add_argument("--dts", type=argtypes.pause, nargs="+", default=[SimConfig.dt],
+                    help="control periods (s), multiples of 1/120 s")
     ap.add_argument("--workers", type=argtypes.count, default=2)
     a = ap.parse_args()
-    jobs = [(name, period, a.turns, hover) for hover in a.hovers for name in DIRECTIONS for period in PERIODS]
+    jobs = [(name, period, a.turns, hover, dt) for dt in a.dts for hover in a.hovers for name in DIRECTIONS
+            for period in PERIODS]
     rows = ProcessRunner(a.workers).map(worst, jobs)
     half = MARGIN_M["quadrotor"] / 2
     print(f"worst tracking error (mm) of zig-zags at {SPEED} m/s, {a.turns} reversals T = {PERIODS[0]}..."
           f"{PERIODS[-1]} s apart; the quadrotor's margin covers {1000 * half:.0f} mm")
-    print("| hover at each turn (s) | " + " | ".join(DIRECTIONS) + " | worst (at T) | within margin/2 |")
-    print("|---|" + "---|" * len(DIRECTIONS) + "---|---|")
-    for hover in a.hovers:
-        mine = [r for r in rows if r[2] == hover]
-        per = [max(r[3] for r in mine if r[0] == name) for name in DIRECTIONS]
-        top = max(mine, key=lambda r: r[3])
-        print(f"| {hover:g} | " + " | ".join(f"{1000 * e:.0f}" for e in per)
-              + f" | {1000 * top[3]:.0f} ({top[0]}, {top[1]:g} s) | {'yes' if top[3] <= half else 'no'} |")
+    print("| control period (s) | hover at each turn (s) | " + " | ".join(DIRECTIONS)
+          + " | worst (at T) | within margin/2 |")
+    print("|---|---|" + "---|" * len(DIRECTIONS) + "---|---|")
+    for dt in a.dts:
+        for hover in a.hovers:
+            mine = [r for r in rows if r[2] == hover and r[3] == dt]
+            per = [max(r[4] for r in mine if r[0] == name) for name in DIRECTIONS]
+            top = max(mine, key=lambda r: r[4])
+            print(f"| {dt:g} | {hover:g} | " + " | ".join(f"{1000 * e:.0f}" for e in per)
+                  + f" | {1000 * top[4]:.0f} ({top[0]}, {top[1]:g} s) | {'yes' if top[4] <= half else 'no'} |")
     print("\n" + argtypes.command())
 
 

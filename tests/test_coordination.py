@@ -6,7 +6,9 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from uvrp.coordination import Trajectory, closest_approach, first_within, safe_intervals, time_path, times_within
+from uvrp import UvrpError
+from uvrp.coordination import (Trajectory, closest_approach, first_within, safe_intervals, time_path, times_within,
+                               waypoints)
 
 
 def sampled_min_distance(a, b, t0, t1, samples=4000):
@@ -22,6 +24,60 @@ def test_a_trajectory_holds_before_and_after_its_moves():
         Trajectory((1.0, 0.5), ((0, 0), (1, 1)))
     with pytest.raises(ValueError, match="jumps"):
         Trajectory((1.0, 1.0), ((0, 0), (1, 1)))
+
+
+_T = Trajectory((0.0, 1.0), ((0.0, 0.0), (1.0, 0.0)))
+_U = Trajectory((0.0, 1.0), ((0.0, 1.0), (1.0, 1.0)))
+_SPACE = Trajectory((0.0,), ((0.0, 0.0, 0.0),))
+
+HOSTILE = {
+    # Each of these once hung, crashed with a raw error, or answered wrongly (the 3-d one).
+    "step": lambda: waypoints([(0, 0), (1, 0)], 1e-300),
+    "step ": lambda: time_path([(0, 0), (1e11, 0)], 1.0, 0.0, [], step=0.1),
+    "step  ": lambda: waypoints([(0, 0), (1, 0)], 0),
+    "path": lambda: time_path([], 1.0, 0.0, [], step=0.1),
+    "path[1][0]": lambda: waypoints([(0, 0), (math.nan, 0)], 1.0),
+    "path[1]": lambda: waypoints([(0, 0), (1, 0, 0)], 1.0),
+    "path ": lambda: waypoints("ab", 1.0),
+    "speed": lambda: time_path([(0, 0), (1, 0)], math.inf, 0.0, [], step=0.1),
+    "speed ": lambda: time_path([(0, 0), (1, 0)], 1e11, 0.0, [], step=0.1),
+    "obstacles[0]": lambda: time_path([(0, 0), (1, 0)], 1.0, 0.0, [3], step=0.1),
+    "obstacles[0][1]": lambda: time_path([(0, 0), (1, 0)], 1.0, 0.0, [(_U, math.nan)], step=0.1),
+    "obstacles[0][0]": lambda: time_path([(0, 0, 0), (1, 0, 0)], 1.0, 0.0, [(_U, 0.1)], step=0.1),
+    "dwell": lambda: time_path([(0, 0), (1, 0)], 1.0, 0.0, [], step=0.1, dwell=-1),
+    "first_move": lambda: time_path([(0, 0), (1, 0)], 1.0, 0.0, [], step=0.1, first_move=math.nan),
+    "depart": lambda: time_path([(0, 0), (1, 0)], 1.0, math.inf, [], step=0.1),
+    "t0": lambda: safe_intervals((0, 0), [(_U, 0.5)], math.nan),
+    "obstacles[0][0] ": lambda: safe_intervals((0, 0), [(1, 2)], 0.0),
+    "point": lambda: safe_intervals(None, [], 0.0),
+    "t1": lambda: closest_approach(_T, _U, 0.0, math.nan),
+    "t1 ": lambda: times_within(_T, _U, 2.0, 1.0, 0.0),
+    "b": lambda: closest_approach(_T, "x", 0.0, 1.0),
+    "b ": lambda: closest_approach(_T, _SPACE, 0.0, 1.0),
+    "a": lambda: first_within(None, _U, 1.0, 0.0, 1.0),
+    "clearance": lambda: first_within(_T, _U, -1.0, 0.0, 1.0),
+    "clearance ": lambda: times_within(_T, _U, math.nan, 0.0, 1.0),
+    "Trajectory.times": lambda: Trajectory(None, None),
+    "Trajectory.times ": lambda: Trajectory("ab", "cd"),
+    "Trajectory.times[1]": lambda: Trajectory((0, 1e308), ((0, 0), (1e308, 0))),
+    "Trajectory.times[0]": lambda: Trajectory((True,), ((0, 0),)),
+    "Trajectory.points[1]": lambda: Trajectory((0, 1), ((0, 0), (1, 0, 0))),
+    "Trajectory": lambda: Trajectory((0, 1), ((0, 0),)),
+    "points": lambda: _T.then((2.0,), ((1.0, 0.0, 0.0),)),
+}
+
+
+@pytest.mark.parametrize("name", HOSTILE)
+def test_the_public_building_blocks_refuse_what_they_cannot_use_naming_the_argument(name):
+    with pytest.raises(UvrpError) as caught:
+        HOSTILE[name]()
+    assert str(caught.value).startswith(name.strip() + ":"), str(caught.value)
+
+
+def test_an_endless_window_is_for_ever():
+    # t1 = inf is allowed: both hold their last points for ever, 1 m apart.
+    assert closest_approach(_T, _U, 0.0, math.inf) == (1.0, 0.0)
+    assert times_within(_T, _U, 2.0, 0.0, math.inf) == [(0.0, math.inf)]
 
 
 def test_head_on_pair_closest_approach_and_clearance_crossings():

@@ -313,3 +313,61 @@ def test_numpy_numbers_are_numbers_to_the_simulator():
     config = SimConfig(dt=np.float32(0.025), commit_s=np.int64(0))
     assert type(config.dt) is float and config.dt == pytest.approx(0.025)
     assert simulate(p, s, config, seed=np.int64(3)).report.delivered == 2
+
+
+class _IdealWorld:
+    """A world of the caller's own: each drone is where it was sent (a single integrator)."""
+
+    lead_s = (0.0, 0.0)
+
+    def __init__(self, p, wrong_after=None, wrong=None):
+        self.pos = np.array([[*d.depot, 0.05] for d in p.drones])
+        self.steps, self.wrong_after, self.wrong, self.closed = 0, wrong_after, wrong, False
+
+    def follow(self, setpoints, velocities):
+        self.pos, self.steps = np.array(setpoints), self.steps + 1
+
+    def positions(self):
+        return self.wrong if self.wrong_after is not None and self.steps >= self.wrong_after else self.pos
+
+    def place_payload(self, mission, p):
+        pass
+
+    def close(self):
+        self.closed = True
+
+
+@pytest.fixture(scope="module")
+def small_plan():
+    p = generate("paper", 2, 2, 4, min_depot_separation=0.6)
+    return p, solve(p, seed=1, max_iterations=100).solution
+
+
+def test_a_callers_own_world_flies_the_plan(small_plan):
+    p, s = small_plan
+    world = _IdealWorld(p)
+    r = simulate(p, s, world=world).report
+    assert (r.delivered, r.collisions, r.dynamics, world.closed) == (2, 0, "_IdealWorld", True)
+
+
+@pytest.mark.parametrize("wrong", ["nonsense", np.zeros((2, 2)), np.full((2, 3), np.nan), None])
+def test_a_world_answering_wrongly_ends_the_flight_naming_the_method_and_is_closed(small_plan, wrong):
+    p, s = small_plan
+    world = _IdealWorld(p, wrong_after=5, wrong=wrong)
+    with pytest.raises(UvrpError, match=r"world.positions\(\): must return a \(2, 3\) array"):
+        simulate(p, s, world=world)
+    assert world.closed
+
+
+@pytest.mark.parametrize("change, name", [({"follow": None}, "method follow"), ({"close": 3}, "method close"),
+                                          ({"lead_s": (0.1,)}, "world.lead_s"),
+                                          ({"lead_s": (0.1, math.nan)}, "world.lead_s"),
+                                          ({"lead_s": "ab"}, "world.lead_s")])
+def test_a_world_without_what_the_flight_needs_is_refused_before_flying(small_plan, change, name):
+    p, s = small_plan
+    world = _IdealWorld(p)
+    for key, value in change.items():
+        setattr(world, key, value)
+    with pytest.raises(UvrpError, match=name):
+        simulate(p, s, world=world)
+    assert world.steps == 0

@@ -18,7 +18,7 @@ from . import _engine, relaxation
 from .callbacks import check_callback, says_stop
 from .errors import UvrpError
 from .evaluation import DEFAULT_MU, check_mu
-from .limits import check_seconds, finite, flag, shown
+from .limits import check_seconds, finite, flag, number_field, shown
 from .model import Problem, check_problem
 
 
@@ -31,6 +31,12 @@ class LowerBound:
     mu: float = DEFAULT_MU
     proven: float | None = None
     """A bound on J proven by CP-SAT (the routes relaxation or the exact solver), if one ran."""
+
+    def __post_init__(self) -> None:
+        number_field(self, "distance")
+        number_field(self, "time")
+        number_field(self, "mu", 0.0, 1.0)
+        number_field(self, "proven", none=True)
 
     @property
     def cost(self) -> float:

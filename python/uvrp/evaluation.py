@@ -9,7 +9,7 @@ from typing import Any
 from . import _engine
 from .errors import SolutionError, UvrpError
 from .model import Problem, Solution, check_problem, check_solution
-from .limits import finite, shown
+from .limits import finite, number_field, shown
 
 DEFAULT_MU = 0.2
 
@@ -28,6 +28,11 @@ class Objective:
     distance: float
     time: float
     mu: float = DEFAULT_MU
+
+    def __post_init__(self) -> None:
+        number_field(self, "distance")
+        number_field(self, "time")
+        number_field(self, "mu", 0.0, 1.0)
 
     @property
     def cost(self) -> float:

@@ -8,7 +8,7 @@ import math
 import numpy as np
 
 from .errors import UvrpError
-from .limits import MAX_SEED, finite, shown, whole
+from .limits import MAX_SEED, check_int, finite, shown
 from .model import Drone, Mission, Problem
 
 PRESETS = ("paper",)
@@ -70,14 +70,6 @@ def generate(preset: str = "paper", drones: int = 4, missions: int = 60, seed: i
         speed=PAPER_SPEED_M_S,
         extra={"generator": extra},
     )
-
-
-def check_int(name: str, value: object, lo: int, hi: int) -> int:
-    """`value` as an int in [lo, hi] (not a bool, not a float), or a `UvrpError` naming it."""
-    number = whole(value)
-    if number is None or not lo <= number <= hi:
-        raise UvrpError(f"{name}: must be an integer in [{lo}, {hi}], got {shown(value)}")
-    return number
 
 
 #: Draws per depot before `_spread` gives up.

@@ -123,3 +123,49 @@ def whole(value: Any) -> int | None:
         return int.__index__(operator.index(value))
     except Exception:  # noqa: BLE001 - whatever a subclass's __index__ raises
         return None
+
+
+def check_int(name: str, value: object, lo: int, hi: int) -> int:
+    """`value` as an int in [lo, hi] (not a bool, not a float), or a `UvrpError` naming it."""
+    number = whole(value)
+    if number is None or not lo <= number <= hi:
+        raise UvrpError(f"{name}: must be an integer in [{lo}, {hi}], got {shown(value)}")
+    return number
+
+
+def number_field(owner: Any, name: str, low: float = 0.0, high: float = math.inf, *, none: bool = False,
+                 infinite: bool = False) -> None:
+    """Checks the frozen dataclass `owner`'s field `name`: a number in [low, high] (None too if
+    `none`, +inf too if `infinite`), stored as a float; else a `UvrpError` naming `Type.name`."""
+    value = getattr(owner, name)
+    if value is None and none:
+        return
+    number = finite(value)
+    if number is None and infinite and not isinstance(value, bool) and isinstance(value, Real) \
+            and float(value) == math.inf:
+        number = math.inf
+    if number is None or not low <= number <= high:
+        span = f"[{low:g}, {high:g}]" if math.isfinite(high) else f"of at least {low:g}"
+        extra = (" or infinite" if infinite else "") + (" or None" if none else "")
+        raise UvrpError(f"{type(owner).__name__}.{name}: must be a number {span}{extra}, got {shown(value)}")
+    object.__setattr__(owner, name, number + 0.0)  # numpy's as a float, -0.0 as 0.0
+
+
+def count_field(owner: Any, name: str, *, none: bool = False) -> None:
+    """`number_field` for a whole number of at least 0."""
+    value = getattr(owner, name)
+    if value is None and none:
+        return
+    number = whole(value)
+    if number is None or number < 0:
+        raise UvrpError(f"{type(owner).__name__}.{name}: must be a whole number of at least 0"
+                        f"{' or None' if none else ''}, got {shown(value)}")
+    object.__setattr__(owner, name, number)
+
+
+def flag_field(owner: Any, name: str) -> None:
+    """`number_field` for true or false."""
+    value = flag(getattr(owner, name))
+    if value is None:
+        raise UvrpError(f"{type(owner).__name__}.{name}: must be true or false, got {shown(getattr(owner, name))}")
+    object.__setattr__(owner, name, value)

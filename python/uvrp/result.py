@@ -12,7 +12,9 @@ from dataclasses import dataclass, field
 from typing import Any
 
 from .bounds import LowerBound
+from .errors import UvrpError
 from .evaluation import Objective
+from .limits import count_field, finite, flag_field, number_field, shown, whole
 from .model import Solution
 
 OPTIMALITY_TOLERANCE = 1e-6
@@ -33,6 +35,12 @@ class Progress:
     elapsed_s: float
     """Seconds since the `solve` call began."""
     best_cost: float
+
+    def __post_init__(self) -> None:
+        count_field(self, "iteration")
+        count_field(self, "planned", none=True)
+        number_field(self, "elapsed_s")
+        number_field(self, "best_cost", infinite=True)
 
 
 ProgressCallback = Callable[[Progress], "bool | None"]
@@ -58,6 +66,26 @@ class Result:
     """A lower bound on J for this instance and mu; the optimum lies in [bound, cost]."""
     optimal: bool = False
     """The bound proves this plan optimal within `OPTIMALITY_TOLERANCE` (see `proves_optimal`)."""
+
+    def __post_init__(self) -> None:
+        for name, kind in (("solution", Solution), ("objective", Objective), ("params", Mapping)):
+            if not isinstance(getattr(self, name), kind):
+                raise UvrpError(f"Result.{name}: must be a {kind.__name__}, got {type(getattr(self, name)).__name__}")
+        if not isinstance(self.solver, str):
+            raise UvrpError(f"Result.solver: must be a name, got {shown(self.solver)}")
+        if self.bound is not None and not isinstance(self.bound, LowerBound):
+            raise UvrpError(f"Result.bound: must be a LowerBound or None, got {type(self.bound).__name__}")
+        count_field(self, "seed")
+        count_field(self, "iterations")
+        number_field(self, "runtime_s")
+        flag_field(self, "stopped_early")
+        flag_field(self, "optimal")
+        try:
+            history = tuple((int(whole(i)), float(finite(t)), float(finite(j))) for i, t, j in self.history)
+        except (TypeError, ValueError):
+            raise UvrpError("Result.history: must hold (iteration, elapsed s, J) triples of numbers, got "
+                            f"{shown(self.history)}") from None
+        object.__setattr__(self, "history", history)
 
     @property
     def cost(self) -> float:

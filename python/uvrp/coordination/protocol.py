@@ -20,6 +20,9 @@ import itertools
 import random
 from dataclasses import dataclass
 
+from ..errors import UvrpError
+from ..limits import MAX_SEED, check_int, shown, whole
+from . import arguments
 from .leg_planner import Plan
 
 
@@ -43,7 +46,15 @@ class Bus:
     """Broadcast with latency and random drops; the only link between agents."""
 
     def __init__(self, agents: int, latency_s: float, drop_rate: float = 0.0, seed: int = 0) -> None:
-        self.agents, self.latency_s, self.drop_rate = agents, latency_s, drop_rate
+        count = whole(agents)
+        if count is None or count < 1:
+            raise UvrpError(f"agents: must be a whole number of at least 1, got {shown(agents)}")
+        seed = check_int("seed", seed, 0, MAX_SEED)
+        self.agents = count
+        self.latency_s = arguments.number(latency_s, "latency_s", 0.0)
+        self.drop_rate = arguments.number(drop_rate, "drop_rate", 0.0, 1.0)
+        if self.drop_rate == 1.0:
+            raise UvrpError("drop_rate: must be below 1 (a bus that drops every message carries none)")
         self._rng = random.Random(seed)
         self._queue: list[tuple[float, int, int, Message]] = []
         self._seq = itertools.count()

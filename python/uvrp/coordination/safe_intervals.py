@@ -20,10 +20,15 @@ ever and the whole path is clear of where the obstacles finally stand, a schedul
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
+from typing import Any
 
-from .trajectory import TIME_EPS, Point, Trajectory, move_within, near_box, points_within
+from ..errors import UvrpError
+from ..limits import shown
+from . import arguments
+from .trajectory import (SAME_POINT_M, TIME_EPS, Point, Trajectory, as_trajectory, move_within, near_box,
+                         points_within)
 
 #: Obstacles: another agent's trajectory and the distance to keep from its centre.
 Obstacle = tuple[Trajectory, float]
@@ -45,19 +50,39 @@ class _State:
     """When the agent left the previous waypoint (equal to `arrival` at the start)."""
 
 
+def as_obstacles(value: Any, where: str, dims: int) -> list[Obstacle]:
+    """`value` as a list of (trajectory, clearance) pairs in `dims` dimensions."""
+    if isinstance(value, (str, bytes, Mapping)) or not hasattr(value, "__iter__"):
+        raise UvrpError(f"{where}: must be a sequence of (trajectory, clearance) pairs, got {shown(value)}")
+    out = []
+    for i, pair in enumerate(value):
+        if not isinstance(pair, (tuple, list)) or len(pair) != 2:
+            raise UvrpError(f"{where}[{i}]: must be a (trajectory, clearance) pair, got {shown(pair)}")
+        out.append((as_trajectory(pair[0], f"{where}[{i}][0]", dims),
+                    arguments.number(pair[1], f"{where}[{i}][1]", 0.0)))
+    return out
+
+
 def waypoints(path: Sequence[Point], step: float) -> list[Point]:
     """The path's corners and enough points between them that none are more than `step` apart."""
-    out = [tuple(map(float, path[0]))]
-    for p, q in zip(path, path[1:]):
-        pieces = max(1, math.ceil(math.dist(p, q) / step))
-        out.extend(tuple(a + (b - a) * k / pieces for a, b in zip(p, q)) for k in range(1, pieces + 1))
+    path = arguments.points(path, "path")
+    step = arguments.number(step, "step", 0.0, above=True)
+    pieces = [max(1, math.ceil(math.dist(p, q) / step)) for p, q in zip(path, path[1:])]
+    if sum(pieces) + 1 > arguments.MAX_WAYPOINTS:
+        raise UvrpError(f"step: cuts the path ({sum(map(math.dist, path, path[1:])):.4g} long) into more than "
+                        f"{arguments.MAX_WAYPOINTS:,} waypoints; a larger step cuts it into fewer")
+    out = [path[0]]
+    for (p, q), n in zip(zip(path, path[1:]), pieces):
+        out.extend(tuple(a + (b - a) * k / n for a, b in zip(p, q)) for k in range(1, n + 1))
     return out
 
 
 def safe_intervals(point: Point, obstacles: Sequence[Obstacle], t0: float) -> list[tuple[float, float]]:
     """The times from `t0` on when standing at `point` keeps every obstacle's clearance; the last
     interval ends at infinity if the point stays clear once every obstacle has stopped."""
-    return all_safe_intervals([point], obstacles, t0)[0]
+    point = arguments.point(point, "point")
+    obstacles = as_obstacles(obstacles, "obstacles", len(point))
+    return all_safe_intervals([point], obstacles, arguments.number(t0, "t0"))[0]
 
 
 def all_safe_intervals(points: Sequence[Point], obstacles: Sequence[Obstacle],
@@ -95,10 +120,18 @@ def time_path(path: Sequence[Point], speed: float, depart: float, obstacles: Seq
     """The earliest schedule along `path` at `speed` from `depart` (not moving before
     `first_move`) that keeps every obstacle's clearance and then holds the goal for `dwell`
     seconds; None if there is none along this path."""
-    if not (speed > 0 and step > 0 and math.isfinite(depart)):
-        raise ValueError("speed and step must be positive, depart finite")
-    obstacles = relevant(obstacles, path, depart)
+    path = arguments.points(path, "path")
+    speed = arguments.number(speed, "speed", 0.0, above=True)
+    depart = arguments.number(depart, "depart")
+    obstacles = relevant(as_obstacles(obstacles, "obstacles", len(path[0])), path, depart)
+    dwell = arguments.number(dwell, "dwell", 0.0, infinite=True)
+    if first_move is not None:
+        first_move = arguments.number(first_move, "first_move")
     points = waypoints(path, step)
+    for i, (p, q) in enumerate(zip(points, points[1:])):
+        if math.dist(p, q) > SAME_POINT_M and math.dist(p, q) / speed <= TIME_EPS:
+            raise UvrpError(f"speed: {speed:g} covers waypoint {i} to {i + 1} ({math.dist(p, q):.3g} apart) in "
+                            f"less than {TIME_EPS:g} s, which counts as no time; a move needs time")
     free = all_safe_intervals(points, obstacles, depart)
     start = next((j for j, (s, e) in enumerate(free[0]) if s <= depart + TIME_EPS and depart < e), None)
     if start is None:

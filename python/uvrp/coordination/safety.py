@@ -82,6 +82,7 @@ from dataclasses import dataclass
 
 from ..errors import UvrpError
 from ..model import Problem
+from . import arguments
 
 
 @dataclass(frozen=True)
@@ -100,6 +101,9 @@ class Airspace:
     """Smallest radius of a group's formation (larger when the places need it)."""
 
     def __post_init__(self) -> None:
+        for name in ("cruise_m", "ground_m", "clearance_m", "glide_m", "step_m", "formation_m"):
+            value = arguments.number(getattr(self, name), f"airspace.{name}", 0.0, above=name == "step_m")
+            object.__setattr__(self, name, value)
         if not self.park_m - self.ground_m >= self.clearance_m - 1e-12:
             raise UvrpError(f"airspace: the parking altitude {self.park_m:g} m (cruise {self.cruise_m:g} m minus "
                             f"the clearance {self.clearance_m:g} m) must be at least the clearance above the "

@@ -15,8 +15,13 @@ import bisect
 import math
 from collections.abc import Iterator, Sequence
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
+
+from ..errors import UvrpError
+from ..limits import shown
+from . import arguments
 
 Point = tuple[float, ...]
 
@@ -36,20 +41,23 @@ class Trajectory:
     _arrays: list = field(default_factory=list, init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
-        object.__setattr__(self, "times", tuple(float(t) for t in self.times))
-        object.__setattr__(self, "points", tuple(tuple(float(c) for c in p) for p in self.points))
-        if not self.times or len(self.times) != len(self.points):
-            raise ValueError("a trajectory needs as many times as points, at least one")
-        dims = len(self.points[0])
-        if dims == 0 or any(len(p) != dims for p in self.points):
-            raise ValueError("trajectory points must all have the same, positive dimension")
-        if any(not math.isfinite(t) for t in self.times) or any(not math.isfinite(c) for p in self.points for c in p):
-            raise ValueError("trajectory times and points must be finite")
-        if any(b < a for a, b in zip(self.times, self.times[1:])):
-            raise ValueError("trajectory times must not decrease")
-        for (t0, t1), (p, q) in zip(zip(self.times, self.times[1:]), zip(self.points, self.points[1:])):
+        times = self.times
+        if isinstance(times, (str, bytes)) or not hasattr(times, "__len__") or not hasattr(times, "__getitem__"):
+            raise UvrpError(f"Trajectory.times: must be a sequence of times, got {shown(times)}")
+        times = tuple(arguments.number(t, f"Trajectory.times[{j}]") for j, t in enumerate(times))
+        points = arguments.points(self.points, "Trajectory.points")
+        if not times or len(times) != len(points):
+            raise UvrpError(f"Trajectory: needs as many times as points, at least one; got {len(times)} times "
+                            f"and {len(points)} points")
+        object.__setattr__(self, "times", times)
+        object.__setattr__(self, "points", points)
+        for j, (a, b) in enumerate(zip(times, times[1:])):
+            if b < a:
+                raise UvrpError(f"Trajectory.times[{j + 1}]: must not be before the time before it, got {b:g} "
+                                f"after {a:g}")
+        for (t0, t1), (p, q) in zip(zip(times, times[1:]), zip(points, points[1:])):
             if t1 - t0 <= TIME_EPS and math.dist(p, q) > SAME_POINT_M:
-                raise ValueError(f"trajectory jumps from {p} to {q} at t = {t0}: a move needs time")
+                raise UvrpError(f"Trajectory: jumps from {p} to {q} at t = {t0}: a move needs time")
 
     @classmethod
     def trusted(cls, times: tuple[float, ...], points: tuple[Point, ...]) -> Trajectory:
@@ -102,12 +110,13 @@ class Trajectory:
 
     def then(self, times: Sequence[float], points: Sequence[Point]) -> Trajectory:
         """This trajectory up to `times[0]`, then the given moves (a re-plan from there)."""
-        t0 = times[0]
-        cut = bisect.bisect_left(self.times, t0 - TIME_EPS)
         tail = Trajectory(times, points)  # checks the new part; the kept part was checked
+        as_trajectory(tail, "points", len(self.points[0]))
+        t0 = tail.times[0]
+        cut = bisect.bisect_left(self.times, t0 - TIME_EPS)
         if cut and math.dist(self.points[cut - 1], tail.points[0]) > SAME_POINT_M \
                 and tail.times[0] - self.times[cut - 1] <= TIME_EPS:
-            raise ValueError(f"trajectory jumps to {tail.points[0]} at t = {t0}: a move needs time")
+            raise UvrpError(f"Trajectory: jumps to {tail.points[0]} at t = {t0}: a move needs time")
         return Trajectory.trusted((*self.times[:cut], *tail.times), (*self.points[:cut], *tail.points))
 
     def shifted(self, offset: Point) -> Trajectory:
@@ -124,6 +133,15 @@ class Trajectory:
         if not self._arrays:
             self._arrays.append((np.asarray(self.times), np.asarray(self.points)))
         return self._arrays[0]
+
+
+def as_trajectory(value: Any, where: str, dims: int | None = None) -> Trajectory:
+    """`value` if it is a `Trajectory` (in `dims` dimensions, if given)."""
+    if not isinstance(value, Trajectory):
+        raise UvrpError(f"{where}: must be a uvrp.coordination.Trajectory, got {type(value).__name__}")
+    if dims is not None and len(value.points[0]) != dims:
+        raise UvrpError(f"{where}: moves in {len(value.points[0])} dimensions, not {dims} as the rest")
+    return value
 
 
 def _lerp(p: Point, q: Point, f: float) -> Point:
@@ -148,12 +166,19 @@ def _pieces(a: Trajectory, b: Trajectory, t0: float, t1: float) -> Iterator[tupl
         yield t0, t0, tuple(x - y for x, y in zip(pa, pb)), (0.0,) * len(pa)
 
 
+def _checked(a: Trajectory, b: Trajectory, t0: float, t1: float) -> tuple[float, float]:
+    """The public functions' arguments checked: two trajectories of one dimension, a window."""
+    as_trajectory(b, "b", len(as_trajectory(a, "a").points[0]))
+    return arguments.window(t0, t1)
+
+
 def _dot(u: Point, v: Point) -> float:
     return sum(x * y for x, y in zip(u, v))
 
 
 def closest_approach(a: Trajectory, b: Trajectory, t0: float, t1: float) -> tuple[float, float]:
     """The smallest distance between `a` and `b` over [t0, t1], and when it occurs (earliest)."""
+    t0, t1 = _checked(a, b, t0, t1)
     best = (math.inf, t0)
     for s, e, d, w in _pieces(a, b, t0, t1):
         w2 = _dot(w, w)
@@ -166,6 +191,8 @@ def closest_approach(a: Trajectory, b: Trajectory, t0: float, t1: float) -> tupl
 
 def first_within(a: Trajectory, b: Trajectory, clearance: float, t0: float, t1: float) -> float | None:
     """The first moment in [t0, t1] at which `a` and `b` are closer than `clearance`, if any."""
+    t0, t1 = _checked(a, b, t0, t1)
+    clearance = arguments.number(clearance, "clearance", 0.0)
     c2 = clearance * clearance
     for s, e, d, w in _pieces(a, b, t0, t1):
         d2 = _dot(d, d)
@@ -280,6 +307,8 @@ def _move_within_3d(p: Point, q: Point, t0: float, t1: float, b: Trajectory, cle
 
 def times_within(a: Trajectory, b: Trajectory, clearance: float, t0: float, t1: float) -> list[tuple[float, float]]:
     """The intervals of [t0, t1] during which `a` and `b` are closer than `clearance`, merged."""
+    t0, t1 = _checked(a, b, t0, t1)
+    clearance = arguments.number(clearance, "clearance", 0.0)
     c2 = clearance * clearance
     found: list[tuple[float, float]] = []
     for s, e, d, w in _pieces(a, b, t0, t1):

@@ -14,13 +14,14 @@ import csv
 import io
 import math
 from collections.abc import Callable, Sequence
-from dataclasses import asdict, dataclass, fields
+from dataclasses import asdict, dataclass
 from pathlib import Path
 from typing import Any
 
 from ..errors import UvrpError
 from ..generate import generate
 from ..io import json_text
+from ..limits import shown
 from ..solve import solve
 from ..stats import mean_ci
 from ..tables import write_files
@@ -209,9 +210,9 @@ def sim_changes(sim: dict[str, Any] | None) -> tuple[tuple[str, Any], ...]:
 
     if not isinstance(sim, dict):
         raise UvrpError(f"sim: expected a mapping of SimConfig fields, got {type(sim).__name__}")
-    unknown = sorted(set(sim) - {f.name for f in fields(SimConfig)})
-    if unknown:
-        raise UvrpError(f"sim: SimConfig has no field {unknown[0]!r}")
+    named = next((k for k in sim if not isinstance(k, str)), None)
+    if named is not None:
+        raise UvrpError(f"sim: SimConfig's fields are named, got the key {shown(named)}")
     try:
         SimConfig(**sim)
     except UvrpError as e:

@@ -13,14 +13,14 @@ from ..coordination import detour
 from ..coordination.safety import check_conditions
 from ..errors import UvrpError
 from ..evaluation import evaluate
-from ..generate import check_int
 from ..io import problem_to_dict, write_json
-from ..limits import MAX_SEED
+from ..limits import MAX_SEED, check_int
 from ..callbacks import check_callback
 from ..model import Problem, Solution, check_plan
 from .config import MAX_PATH_SAMPLES, MAX_SIM_TIME_S, SimConfig
 from .flight import fly
 from .jams import summary as jam_summary
+from .world import CheckedWorld
 
 __all__ = ["MAX_SIM_TIME_S", "SimConfig", "SimReport", "SimResult", "simulate"]
 
@@ -124,6 +124,9 @@ def simulate(problem: Problem, solution: Solution, config: SimConfig = SimConfig
     if not isinstance(config, SimConfig):
         raise UvrpError(f"config: must be a uvrp.sim.SimConfig, got {type(config).__name__}")
     check_callback(progress, "progress")
+    dynamics = config.dynamics if world is None else type(world).__name__
+    if world is not None:
+        world = CheckedWorld(world, problem.num_drones)
     problem = config.flown(problem)
     check_conditions(problem, config.airspace())
     predicted = evaluate(problem, solution).objective
@@ -164,7 +167,7 @@ def simulate(problem: Problem, solution: Solution, config: SimConfig = SimConfig
         deadlock_reason=rec.stopped,
         wall_time_s=wall,
         **jam_summary(jams),
-        dynamics=cfg.dynamics if world is None else type(world).__name__,
+        dynamics=dynamics,
         tracking_error_mean_m=sum(a.tracking_sum_m for a in agents) / max(1, sum(a.tracking_samples for a in agents)),
         tracking_error_max_m=max((a.tracking_max_m for a in agents), default=0.0),
         margin_m=cfg.margin,

@@ -2,7 +2,8 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+import functools
+from dataclasses import dataclass, fields
 
 from ..coordination.agent import AgentConfig
 from ..coordination.safety import Airspace
@@ -124,3 +125,27 @@ class SimConfig:
     def agent(self) -> AgentConfig:
         return AgentConfig(plan_budget_s=self.plan_budget_s, commit_s=self.commit_s, resend_s=self.resend_s,
                            interaction=self.interaction)
+
+
+def _named_only(cls):
+    """`cls(...)` (and `dataclasses.replace`) refuse a field `cls` has not with a `UvrpError`
+    naming it, where the dataclass's own `__init__` raises a bare TypeError."""
+    init, names = cls.__init__, [f.name for f in fields(cls)]
+
+    @functools.wraps(init)
+    def checked(self, *values, **changes):
+        if len(values) > len(names):
+            raise UvrpError(f"{cls.__name__}: takes at most {len(names)} values, got {len(values)}")
+        unknown = next((k for k in changes if k not in names), None)
+        if unknown is not None:
+            raise UvrpError(f"{cls.__name__}: has no field {shown(unknown)} (its fields: {', '.join(names)})")
+        twice = next((k for k in names[:len(values)] if k in changes), None)
+        if twice is not None:
+            raise UvrpError(f"{cls.__name__}.{twice}: given twice")
+        init(self, *values, **changes)
+
+    cls.__init__ = checked
+    return cls
+
+
+SimConfig = _named_only(SimConfig)

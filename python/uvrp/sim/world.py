@@ -11,9 +11,13 @@ import sys
 import numpy as np
 
 from .. import interrupts
+from ..errors import UvrpError
+from ..limits import finite, shown
 from . import crazyflie
 
 Point3 = tuple[float, float, float]
+#: Longest lead a world may ask for (its setpoints' velocity this far ahead).
+MAX_LEAD_S = 10.0
 
 
 @contextlib.contextmanager
@@ -102,3 +106,46 @@ class World:
     def close(self) -> None:
         with contextlib.suppress(Exception), quiet():
             self.pb.disconnect(physicsClientId=self.client)
+
+
+class CheckedWorld:
+    """A world handed to `simulate` by its caller, held to what the flight loop needs of one:
+    `follow(setpoints, velocities)`, `positions()` (an (n, 3) array), `place_payload(mission,
+    point)`, `close()`, and `lead_s` (horizontal and vertical lead, seconds); `note(kind,
+    mission, drones)` if it has it. What it answers is checked as it answers, so a faulty world
+    ends the flight with a `UvrpError` naming the method instead of corrupting it."""
+
+    def __init__(self, world, drones: int) -> None:
+        for name in ("follow", "positions", "place_payload", "close"):
+            if not callable(getattr(world, name, None)):
+                raise UvrpError(f"world: must have a method {name}() (see uvrp.sim.world.CheckedWorld), "
+                                f"{type(world).__name__} has not")
+        lead = getattr(world, "lead_s", None)
+        if not isinstance(lead, (tuple, list)) or len(lead) != 2 \
+                or any(finite(x) is None or not 0.0 <= finite(x) <= MAX_LEAD_S for x in lead):
+            raise UvrpError(f"world.lead_s: must be a pair of seconds in [0, {MAX_LEAD_S:g}] (horizontal, "
+                            f"vertical), got {shown(lead)}")
+        self.world, self.drones = world, drones
+        self.lead_s = (finite(lead[0]), finite(lead[1]))
+        if callable(getattr(world, "note", None)):
+            self.note = world.note
+
+    def follow(self, setpoints: np.ndarray, velocities: np.ndarray) -> None:
+        self.world.follow(setpoints, velocities)
+
+    def positions(self) -> np.ndarray:
+        answer = self.world.positions()
+        try:
+            out = np.array(answer, dtype=float)
+        except (TypeError, ValueError, OverflowError):
+            out = None
+        if out is None or out.shape != (self.drones, 3) or not np.isfinite(out).all():
+            raise UvrpError(f"world.positions(): must return a ({self.drones}, 3) array of finite coordinates, got "
+                            f"{shown(answer)}")
+        return out
+
+    def place_payload(self, mission: int, p: Point3) -> None:
+        self.world.place_payload(mission, p)
+
+    def close(self) -> None:
+        self.world.close()

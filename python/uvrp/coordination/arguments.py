@@ -1,0 +1,72 @@
+"""What the coordination's public building blocks (`uvrp.coordination`) accept, checked where a
+caller hands it over: each refusal is a `UvrpError` naming the argument.
+
+Inside the coordination the same functions are called with values built from checked ones, so
+the checks are few and linear (a path's points, an obstacle list), never per move of the
+search. Magnitudes are bounded so that squares of differences stay far from overflow: beyond
+`MAX_MAGNITUDE` (metres, seconds, metres per second) nothing here would be meaningful, and an
+overflow would turn a distance into inf or NaN, which compares as "clear".
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping, Set
+from typing import Any
+
+from ..errors import UvrpError
+from ..limits import finite, shown
+
+#: Largest coordinate, time, speed or clearance accepted (squares stay below 1e24).
+MAX_MAGNITUDE = 1e12
+#: Most waypoints a path may be cut into (memory and time grow with them; the simulator's plans
+#: stay below it, see `uvrp.sim.config.MAX_PATH_SAMPLES`).
+MAX_WAYPOINTS = 500_000
+
+
+def number(value: Any, where: str, low: float = -MAX_MAGNITUDE, high: float = MAX_MAGNITUDE, *,
+           above: bool = False, infinite: bool = False) -> float:
+    """`value` as a float in [low, high] ((low, high] if `above`); +inf too if `infinite`."""
+    if infinite and not isinstance(value, bool) and _is_inf(value):
+        return math.inf
+    x = finite(value)
+    if x is None or not (low < x if above else low <= x) or x > high:
+        left = "(" if above else "["
+        right = ", inf]" if infinite else f", {high:g}]"
+        raise UvrpError(f"{where}: must be a number in {left}{low:g}{right}, got {shown(value)}")
+    return x
+
+
+def _is_inf(value: Any) -> bool:
+    try:
+        return float(value) == math.inf
+    except Exception:  # noqa: BLE001 - a non-number; `finite` says so
+        return False
+
+
+def point(value: Any, where: str, dims: int | None = None) -> tuple[float, ...]:
+    """`value` as a point: a sequence of coordinates (`dims` of them, if given)."""
+    if isinstance(value, (str, bytes, Set, Mapping)) or not hasattr(value, "__len__") \
+            or not hasattr(value, "__getitem__"):
+        raise UvrpError(f"{where}: must be a point (a sequence of coordinates), got {shown(value)}")
+    if len(value) == 0 or dims is not None and len(value) != dims:
+        want = "at least one coordinate" if dims is None else f"{dims} coordinates"
+        raise UvrpError(f"{where}: must have {want}, got {shown(value)}")
+    return tuple(number(c, f"{where}[{i}]") for i, c in enumerate(value))
+
+
+def points(value: Any, where: str, dims: int | None = None) -> tuple[tuple[float, ...], ...]:
+    """`value` as a non-empty sequence of points of one dimension (`dims`, if given)."""
+    if isinstance(value, (str, bytes, Set, Mapping)) or not hasattr(value, "__len__") \
+            or not hasattr(value, "__getitem__"):
+        raise UvrpError(f"{where}: must be a sequence of points, got {shown(value)}")
+    if len(value) == 0:
+        raise UvrpError(f"{where}: must hold at least one point")
+    first = point(value[0], f"{where}[0]", dims)
+    return (first, *(point(p, f"{where}[{i}]", len(first)) for i, p in enumerate(value[1:], 1)))
+
+
+def window(t0: Any, t1: Any) -> tuple[float, float]:
+    """[t0, t1] as floats: t0 finite, t1 at least t0 (infinite: for ever)."""
+    start = number(t0, "t0")
+    return start, number(t1, "t1", start, infinite=True)
