@@ -371,3 +371,38 @@ def test_a_world_without_what_the_flight_needs_is_refused_before_flying(small_pl
     with pytest.raises(UvrpError, match=name):
         simulate(p, s, world=world)
     assert world.steps == 0
+
+
+def test_a_quadrotor_flies_only_where_its_margin_was_measured(small_plan):
+    with pytest.raises(UvrpError, match="SimConfig.dt: with quadrotor dynamics at most 0.025 s"):
+        SimConfig(dynamics="quadrotor", dt=0.05)
+    p, s = small_plan
+    with pytest.raises(UvrpError, match="speed: with quadrotor dynamics at most 0.5 m/s"):
+        simulate(p.replace(speed=1.0), s, SimConfig(dynamics="quadrotor"))
+
+
+def test_integrator_substeps_keep_a_control_step_within_the_margin():
+    # A pair strays at most speed * dt / k closer than planned; k is the fewest that the margin covers.
+    assert SimConfig().substeps(0.5) == 2  # 12.5 mm per step, margin 10 mm
+    assert SimConfig().substeps(2.0) == 5  # 50 mm: five substeps of 10 mm
+    assert SimConfig(margin_m=0.015).substeps(0.5) == 1
+    assert SimConfig(margin_m=0.01).substeps(0.5) == 2
+    with pytest.raises(UvrpError, match="SimConfig.margin_m: 0 m cannot cover a control step"):
+        SimConfig(margin_m=0.0).substeps(0.5)
+
+
+def test_two_drones_passing_through_each_other_between_steps_are_seen():
+    # At both ends of the step they are a metre apart, but they swap places through one point.
+    from uvrp.sim.flight import Record, _separation
+
+    rec, colliding = Record(flown=[0.0, 0.0]), set()
+    before = np.array([[0.0, 0.0, 0.5], [1.0, 0.0, 0.5]])
+    track = np.array([before, before[::-1]])
+    _separation(rec, track, np.zeros((2, 2), bool), np.triu(np.ones((2, 2), bool), 1), colliding, 0.15)
+    assert rec.min_separation == pytest.approx(0.0) and rec.collisions == 1 and colliding == {(0, 1)}
+
+
+def test_a_fast_plan_flies_in_substeps_and_keeps_the_safety_distance(small_plan):
+    p, s = small_plan
+    r = simulate(p.replace(speed=2.0), s, seed=0).report
+    assert r.delivered == 2 and r.collisions == 0 and r.min_separation_m >= SimConfig().safety_m

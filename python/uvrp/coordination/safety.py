@@ -16,11 +16,15 @@ trajectories, and, for drones whose next leg is not planned yet, their last know
 standing still for ever. Lower legs are checked against it in turn when they are planned. Every
 pair of drones outside one group is therefore kept `clearance_m` apart by whichever of their
 legs was planned later. A group flies as one rigid formation, each member checked. Agents fly
-their own published trajectory. A single integrator tracks it exactly; a quadrotor strays from
-it by its tracking error e, so two drones planned `clearance_m` apart are at least
-`clearance_m - 2e` apart: the safety distance holds while e <= margin / 2, with margin =
-`clearance_m` - safety distance. Every run measures its tracking error and reports it beside
-the margin it planned with. What keeps a quadrotor's error bounded: its reference never moves
+their own published trajectory. A drone that strays from it by at most e keeps a pair planned
+`clearance_m` apart at least `clearance_m - 2e` apart: the safety distance holds while
+e <= margin / 2, with margin = `clearance_m` - safety distance. A single integrator is on its
+trajectory at every control step and flies straight between steps, so e <= v dt / 2 where the
+trajectory turns, starts or stops inside a step; the simulator flies substeps until v dt / k
+is within the margin (`uvrp.sim.config.SimConfig.substeps`), so its integrator keeps the
+safety distance at every moment, not only at the steps (measured so too: `sim.flight`
+computes each pair's closest approach over every step). A quadrotor strays by its tracking
+error; every run measures it and reports it beside the margin it planned with. What keeps a quadrotor's error bounded: its reference never moves
 faster than the speed v, and it hovers `uvrp.sim.config.SETTLE_S` at every pickup and drop,
 where plans reverse direction; so those turns do not follow each other faster than the drone
 settles, and their errors do not add up (`benchmarks/bench_tracking.py` measures the worst

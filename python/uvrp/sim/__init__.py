@@ -138,6 +138,8 @@ def simulate(problem: Problem, solution: Solution, config: SimConfig = SimConfig
         raise UvrpError(f"simulate: the plan flies {predicted.distance:.4g} m, {samples:.3g} path samples at step_m = "
                         f"{config.step_m:g} m; the simulator takes at most {MAX_PATH_SAMPLES:,} (a larger step_m "
                         "samples less)")
+    if world is None:
+        config.substeps(problem.speed)  # refuses a flight the margin cannot cover
     detour.seed(seed)
     cfg = config
     if cfg.max_time_s is None:

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import functools
+import math
 from dataclasses import dataclass, fields
 
 from ..coordination.agent import AgentConfig
@@ -11,8 +12,13 @@ from ..errors import UvrpError
 from . import crazyflie
 from ..limits import finite, shown
 
-#: The margin for each kind of dynamics: the single integrator tracks exactly (a centimetre for
-#: rounding); the quadrotor's covers twice its worst tracking error (see `SETTLE_S` and
+#: The margin for each kind of dynamics, beyond the safety distance. The single integrator is
+#: exactly on its plan at every control step, but flies straight from one step's setpoint to the
+#: next: where the plan turns, starts or stops inside a step, a drone strays up to speed * dt / 2
+#: from it, and a pair comes up to speed * dt closer than planned (12.5 mm at the paper's
+#: 0.5 m/s and 40 Hz). It flies as many substeps as bring that within its centimetre
+#: (`MAX_SUBSTEPS`; two at the paper's speed), which also covers rounding. The
+#: quadrotor's covers twice its worst tracking error and a control step (see `SETTLE_S` and
 #: `benchmarks/bench_tracking.py`).
 MARGIN_M = {"integrator": 0.01, "quadrotor": 0.15}
 #: How long a drone hovers at each pickup and each drop at least (added to the problem's service
@@ -25,6 +31,17 @@ SETTLE_S = {"integrator": 0.0, "quadrotor": 0.5}
 #: The cruise altitude for each kind of dynamics: the quadrotor's larger clearance needs room for
 #: the three levels, each a clearance apart (`coordination.safety.Airspace`).
 ALTITUDE_M = {"integrator": crazyflie.ALTITUDE_M, "quadrotor": 0.7}
+
+#: The quadrotor's margin covers its tracking error as measured (`benchmarks/bench_tracking.py`,
+#: the flight benchmarks): with setpoints at 40 Hz, at the paper's 0.5 m/s. Beyond either the
+#: margin is not known to cover it, so the simulator refuses to fly there.
+QUADROTOR_MAX_DT_S = 0.025
+QUADROTOR_MAX_SPEED_M_S = 0.5
+#: Most integrator steps per control step. A single integrator flies straight from setpoint to
+#: setpoint: where the plan turns inside a step, the chord cuts the corner by up to half the
+#: step's length. Cut into k substeps, a drone strays at most speed * dt / (2 k) from its plan,
+#: and a pair at most speed * dt / k, which the margin must cover (`SimConfig.substeps`).
+MAX_SUBSTEPS = 64
 
 #: Longest flight the simulator runs (simulated seconds): beyond it a run would take hours.
 MAX_SIM_TIME_S = 4 * 3600.0
@@ -97,11 +114,33 @@ class SimConfig:
         for name in ("gui", "interaction"):
             if not isinstance(getattr(self, name), bool):
                 raise UvrpError(f"SimConfig.{name}: must be true or false, got {shown(getattr(self, name))}")
+        if self.dynamics == "quadrotor" and self.dt > QUADROTOR_MAX_DT_S:
+            raise UvrpError(f"SimConfig.dt: with quadrotor dynamics at most {QUADROTOR_MAX_DT_S:g} s (the control "
+                            f"period its margin was measured at), got {shown(self.dt)}")
         self.airspace()  # the levels must fit
 
     @property
     def margin(self) -> float:
         return MARGIN_M[self.dynamics] if self.margin_m is None else self.margin_m
+
+    def substeps(self, speed: float) -> int:
+        """Integrator steps per control step so that the margin covers the corners a straight
+        step cuts at `speed` (see `MAX_SUBSTEPS`); 1 for a quadrotor, whose physics steps at
+        240 Hz and whose margin covers what it does between setpoints as measured. Refuses a
+        flight the margin cannot cover: a quadrotor faster than it was measured at, or an
+        integrator step longer than `MAX_SUBSTEPS` margins."""
+        if self.dynamics == "quadrotor":
+            if speed > QUADROTOR_MAX_SPEED_M_S:
+                raise UvrpError(f"speed: with quadrotor dynamics at most {QUADROTOR_MAX_SPEED_M_S:g} m/s (the speed "
+                                f"its margin was measured at), got {speed:g}")
+            return 1
+        step = speed * self.dt
+        k = 1 if step <= self.margin else math.ceil(step / self.margin - 1e-9) if self.margin > 0 else MAX_SUBSTEPS + 1
+        if k > MAX_SUBSTEPS:
+            raise UvrpError(f"SimConfig.margin_m: {self.margin:g} m cannot cover a control step of {step:.3g} m "
+                            f"(speed {speed:g} m/s times dt {self.dt:g} s) in {MAX_SUBSTEPS} substeps; raise "
+                            "margin_m or lower dt")
+        return k
 
     @property
     def settle(self) -> float:

@@ -56,6 +56,7 @@ def fly(problem: Problem, solution: Solution, cfg: SimConfig, seed: int,
     agents = [Agent(k, problem, solution, legs, air, cfg.agent()) for k in range(n)]
     bus = Bus(n, cfg.latency_s, cfg.drop_rate, seed)
     world = _world(problem, cfg, seed) if world is None else world
+    substeps = world.substeps if isinstance(world, World) else 1
     rec = Record(flown=[0.0] * n)
     jams = JamMonitor()
     member_of: list[int | None] = [None] * n
@@ -99,23 +100,26 @@ def fly(problem: Problem, solution: Solution, cfg: SimConfig, seed: int,
                 rec.stopped = f"no leg was planned for {cfg.watchdog_s:.0f} s (the bus lost every re-sending?)"
                 break
             # Every drone follows its agent's setpoint one step ahead (with the setpoint's
-            # velocity, for a world with dynamics).
-            target = np.array([a.setpoint(t + cfg.dt) for a in agents])
+            # velocity, for a world with dynamics); a single integrator in `substeps` straight
+            # pieces, so that they cut the plan's corners within the margin.
             velocity = _velocities(agents, t, cfg.dt, world.lead_s)
-            world.follow(target, velocity)
-            new = world.positions()
-            for k, a in enumerate(agents):
-                a.observe(t + cfg.dt, new[k])
-            moved = np.linalg.norm(new - pos, axis=1)
+            step += 1
+            rec.clock = step * cfg.dt
+            track = [pos]
+            for j in range(1, substeps + 1):
+                world.follow(np.array([a.setpoint(t + cfg.dt * j / substeps) for a in agents]), velocity)
+                track.append(world.positions())
+            track = np.array(track)
+            pos = track[-1]
+            moved = np.linalg.norm(np.diff(track, axis=0), axis=2).sum(axis=0)
             for k in range(n):
                 rec.flown[k] += float(moved[k])
-            pos = new
+            _separation(rec, track, same_group, upper, colliding, cfg.safety_m)
+            for k, a in enumerate(agents):
+                a.observe(t + cfg.dt, pos[k])
             for mission, group in groups.items():
                 centre = pos[list(group)].mean(axis=0)
                 world.place_payload(mission, (float(centre[0]), float(centre[1]), float(centre[2]) - 0.08))
-            step += 1
-            rec.clock = step * cfg.dt
-            _separation(rec, pos, same_group, upper, colliding, cfg.safety_m)
             if step % jam_every == 0:
                 jams.update(rec.clock, {f"d{k}": ((float(pos[k][0]), float(pos[k][1])), agents[k].goal(rec.clock))
                                         for k in range(n)})
@@ -138,7 +142,7 @@ def _world(problem: Problem, cfg: SimConfig, seed: int):
     depots, payloads = [d.depot for d in problem.drones], [ms.pickup for ms in problem.missions]
     if cfg.dynamics == "quadrotor":
         return QuadrotorWorld(depots, payloads, cfg.dt, cfg.gui, solid=cfg.interaction, seed=seed)
-    return World(depots, payloads, cfg.dt, cfg.gui, solid=cfg.interaction)
+    return World(depots, payloads, cfg.dt, cfg.gui, solid=cfg.interaction, substeps=cfg.substeps(problem.speed))
 
 
 def _event(rec: Record, world: World, pos, member_of, groups, when: float, kind: str, mission: int | None,
@@ -169,22 +173,28 @@ def _groups_matrix(member_of: list[int | None]) -> np.ndarray:
     return (m[:, None] == m[None, :]) & (m[:, None] >= 0)
 
 
-def _separation(rec: Record, pos: np.ndarray, same_group: np.ndarray, upper: np.ndarray, colliding: set,
+def _separation(rec: Record, track: np.ndarray, same_group: np.ndarray, upper: np.ndarray, colliding: set,
                 safety: float) -> None:
-    """Smallest distance between two airborne drones outside one group; a collision is counted
-    once per pair each time it comes closer than the safety distance."""
-    airborne = pos[:, 2] > crazyflie.RADIUS_M + 0.02
-    d = np.linalg.norm(pos[:, None, :] - pos[None, :, :], axis=2)
-    mask = upper & airborne[:, None] & airborne[None, :] & ~same_group
-    if not mask.any():
+    """Smallest distance between two airborne drones outside one group over one control step,
+    whose positions `track` ((k + 1, n, 3): its start and its k substeps' ends) each drone joins
+    by straight moves (what a single integrator flies; for a quadrotor an approximation); a
+    collision is counted once per pair each time it comes closer than the safety distance."""
+    airborne = (track[:, :, 2] > crazyflie.RADIUS_M + 0.02).all(axis=0)
+    i, j = np.nonzero(upper & airborne[:, None] & airborne[None, :] & ~same_group)
+    if not len(i):
         return
-    rec.min_separation = min(rec.min_separation, float(d[mask].min()))
-    close = mask & (d < safety)
-    now = {(int(i), int(j)) for i, j in zip(*np.nonzero(close))}
-    for pair in sorted(now - colliding):
+    d0 = track[:-1, i] - track[:-1, j]  # (k, pairs, 3) at the start of each piece
+    w = track[1:, i] - track[1:, j] - d0
+    w2 = (w * w).sum(axis=2)
+    tau = np.clip(-(d0 * w).sum(axis=2) / np.maximum(w2, 1e-300), 0.0, 1.0)
+    d = np.sqrt(((d0 + tau[:, :, None] * w) ** 2).sum(axis=2)).min(axis=0)
+    rec.min_separation = min(rec.min_separation, float(d.min()))
+    close = np.nonzero(d < safety)[0]
+    now = {(int(i[c]), int(j[c])): float(d[c]) for c in close}
+    for pair in sorted(set(now) - colliding):
         rec.collisions += 1
         rec.events.append({"t": round(rec.clock, 3), "kind": "collision", "drones": list(pair),
-                           "distance_m": round(float(d[pair]), 4)})
+                           "distance_m": round(now[pair], 4)})
     colliding.clear()
     colliding.update(now)
 

@@ -45,8 +45,12 @@ def quiet(*fds: int):
 
 class World:
     def __init__(self, depots: list[tuple[float, float]], payloads: list[tuple[float, float]], dt: float,
-                 gui: bool = False, solid: bool = True) -> None:
-        """`solid=False`: drones pass through each other (for runs that ignore each other)."""
+                 gui: bool = False, solid: bool = True, substeps: int = 1) -> None:
+        """`solid=False`: drones pass through each other (for runs that ignore each other).
+        `substeps`: `follow` is called that many times per control step of `dt`, each a
+        setpoint `dt / substeps` ahead (see `sim.config.MAX_SUBSTEPS`)."""
+        self.substeps = substeps
+        dt = dt / substeps
         with quiet():
             import pybullet as pb
 
@@ -84,9 +88,9 @@ class World:
     def follow(self, setpoints: np.ndarray, velocities: np.ndarray) -> None:
         """One control step: each drone reaches its setpoint (an (n, 3) array) at the step's end
         (the velocity that gets it there; `velocities` is for worlds with dynamics)."""
-        for k, body in enumerate(self.drones):
-            v = (setpoints[k] - np.asarray(self.position(k))) / self.dt
-            self.pb.resetBaseVelocity(body, [float(c) for c in v], [0, 0, 0], physicsClientId=self.client)
+        velocities = ((np.asarray(setpoints, dtype=float) - self.positions()) / self.dt).tolist()
+        for body, v in zip(self.drones, velocities):
+            self.pb.resetBaseVelocity(body, v, [0, 0, 0], physicsClientId=self.client)
         self.pb.stepSimulation(physicsClientId=self.client)
 
     def positions(self) -> np.ndarray:
