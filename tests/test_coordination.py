@@ -321,3 +321,12 @@ def test_the_fast_move_check_agrees_with_the_general_one_in_the_plane_and_in_spa
         general3 = first_within(Trajectory((t0, t1), ((*p, 0.0), (*q, 0.0))), up, clearance, t0, t1)
         assert (general3 is None) == (fast3 is None) or abs(
             closest_approach(Trajectory((t0, t1), ((*p, 0.0), (*q, 0.0))), up, t0, t1)[0] - clearance) < 1e-9
+
+
+def test_the_chord_error_is_the_largest_stray_from_a_straight_move_at_the_waypoints():
+    corner = Trajectory((0.0, 1.0, 2.0), ((0.0, 0.0), (1.0, 0.0), (1.0, 1.0)))
+    assert corner.chord_error(0.0, 2.0) == pytest.approx(math.sqrt(0.5))  # (1, 0) against (0.5, 0.5)
+    assert corner.chord_error(0.0, 0.9) == 0.0 and corner.chord_error(1.0, 2.0) == 0.0  # straight pieces
+    # A wait then a move along one line strays along it: at t = 1 it is at 0, the chord at 1.
+    wait = Trajectory((0.0, 1.0, 2.0), ((0.0, 0.0), (0.0, 0.0), (2.0, 0.0)))
+    assert wait.chord_error(0.0, 2.0) == pytest.approx(1.0)

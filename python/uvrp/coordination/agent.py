@@ -128,6 +128,10 @@ class Agent:
     def setpoint(self, t: float) -> Point:
         return self.view.tracks[self.drone].at(t)
 
+    def chord_error(self, t0: float, t1: float) -> float:
+        """How far its setpoints on [t0, t1] stray from a straight move between the two ends."""
+        return self.view.tracks[self.drone].chord_error(t0, t1)
+
     def observe(self, t: float, position: Sequence[float]) -> None:
         """Where its drone is at `t` (its state estimate): the tracking error against its own
         setpoint, which the safety argument needs within half the clearance's margin."""

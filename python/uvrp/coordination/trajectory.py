@@ -108,6 +108,17 @@ class Trajectory:
         ts = self.times
         return list(ts[bisect.bisect_right(ts, a):bisect.bisect_left(ts, b)])
 
+    def chord_error(self, a: float, b: float) -> float:
+        """How far the trajectory strays on [a, b] from the straight move at constant speed
+        from `at(a)` to `at(b)`: the largest distance at its waypoints inside (a, b), where the
+        difference of two piecewise-linear motions peaks (0 if the move is straight)."""
+        ts = self.times
+        lo, hi = bisect.bisect_right(ts, a), bisect.bisect_left(ts, b)
+        if lo >= hi:
+            return 0.0
+        p, q = self.at(a), self.at(b)
+        return max(math.dist(self.points[j], _lerp(p, q, (ts[j] - a) / (b - a))) for j in range(lo, hi))
+
     def then(self, times: Sequence[float], points: Sequence[Point]) -> Trajectory:
         """This trajectory up to `times[0]`, then the given moves (a re-plan from there)."""
         tail = Trajectory(times, points)  # checks the new part; the kept part was checked

@@ -105,9 +105,15 @@ def fly(problem: Problem, solution: Solution, cfg: SimConfig, seed: int,
             velocity = _velocities(agents, t, cfg.dt, world.lead_s)
             step += 1
             rec.clock = step * cfg.dt
+            # Substeps only where they are needed: a step whose setpoints all move straight (most
+            # of them) is flown exactly in one.
+            pieces = substeps if substeps > 1 and 2 * max(a.chord_error(t, t + cfg.dt) for a in agents) > cfg.margin \
+                else 1
+            if substeps > 1:
+                world.pieces(pieces)
             track = [pos]
-            for j in range(1, substeps + 1):
-                world.follow(np.array([a.setpoint(t + cfg.dt * j / substeps) for a in agents]), velocity)
+            for j in range(1, pieces + 1):
+                world.follow(np.array([a.setpoint(t + cfg.dt * j / pieces) for a in agents]), velocity)
                 track.append(world.positions())
             track = np.array(track)
             pos = track[-1]

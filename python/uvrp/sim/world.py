@@ -47,10 +47,9 @@ class World:
     def __init__(self, depots: list[tuple[float, float]], payloads: list[tuple[float, float]], dt: float,
                  gui: bool = False, solid: bool = True, substeps: int = 1) -> None:
         """`solid=False`: drones pass through each other (for runs that ignore each other).
-        `substeps`: `follow` is called that many times per control step of `dt`, each a
-        setpoint `dt / substeps` ahead (see `sim.config.MAX_SUBSTEPS`)."""
-        self.substeps = substeps
-        dt = dt / substeps
+        `substeps`: the most pieces a control step of `dt` may be flown in (`pieces`, and
+        `sim.config.MAX_SUBSTEPS`)."""
+        self.substeps, self.control_dt = substeps, dt
         with quiet():
             import pybullet as pb
 
@@ -85,9 +84,15 @@ class World:
     #: A single integrator needs no velocity ahead of its setpoint (horizontal, vertical lead).
     lead_s = (0.0, 0.0)
 
+    def pieces(self, k: int) -> None:
+        """The next control steps are flown in k calls of `follow`, each `dt / k` long."""
+        if self.control_dt / k != self.dt:
+            self.dt = self.control_dt / k
+            self.pb.setTimeStep(self.dt, physicsClientId=self.client)
+
     def follow(self, setpoints: np.ndarray, velocities: np.ndarray) -> None:
-        """One control step: each drone reaches its setpoint (an (n, 3) array) at the step's end
-        (the velocity that gets it there; `velocities` is for worlds with dynamics)."""
+        """One control step (or piece of one): each drone reaches its setpoint (an (n, 3) array)
+        at its end (the velocity that gets it there; `velocities` is for worlds with dynamics)."""
         velocities = ((np.asarray(setpoints, dtype=float) - self.positions()) / self.dt).tolist()
         for body, v in zip(self.drones, velocities):
             self.pb.resetBaseVelocity(body, v, [0, 0, 0], physicsClientId=self.client)
