@@ -2,6 +2,7 @@
 
 import math
 
+import numpy as np
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
@@ -9,6 +10,8 @@ from hypothesis import strategies as st
 from uvrp import UvrpError
 from uvrp.coordination import (Trajectory, closest_approach, first_within, safe_intervals, time_path, times_within,
                                waypoints)
+from uvrp.coordination.protocol import Bus
+from uvrp.coordination.safety import Airspace
 
 
 def sampled_min_distance(a, b, t0, t1, samples=4000):
@@ -64,6 +67,17 @@ HOSTILE = {
     "Trajectory.points[1]": lambda: Trajectory((0, 1), ((0, 0), (1, 0, 0))),
     "Trajectory": lambda: Trajectory((0, 1), ((0, 0),)),
     "points": lambda: _T.then((2.0,), ((1.0, 0.0, 0.0),)),
+    # A second round: overflow, a speed too slow to end, infinities as strings, keys as times.
+    "step   ": lambda: waypoints([(0, 0), (1, 0)], 5e-324),
+    "speed  ": lambda: time_path([(0, 0), (1, 0)], 1e-13, 0.0, [], step=1.0),
+    "dwell ": lambda: time_path([(0, 0), (1, 0)], 1.0, 0.0, [], step=0.1, dwell="inf"),
+    "t1  ": lambda: closest_approach(_T, _U, 0.0, np.array([math.inf])),
+    "Trajectory.times  ": lambda: Trajectory({5: 0}, ((0, 0),)),
+    "path[0]": lambda: waypoints([np.array(1.0)], 0.5),
+    "Trajectory ": lambda: Trajectory((0,), ((0, 0),), bogus=1),
+    "agents": lambda: Bus(10**30, 0.01),
+    "drop_rate": lambda: Bus(2, 0.01, drop_rate=1.0),
+    "airspace.step_m": lambda: Airspace(1.0, 0.05, 0.2, step_m=0.0),
 }
 
 

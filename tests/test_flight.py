@@ -307,3 +307,10 @@ def test_fly_refuses_another_problem_s_fleet_and_unclear_switches(plan):
         with pytest.raises(UvrpError, match=message):
             fly(p, s, **{"dry_run": True, **args})
     assert fly(p, s, own, dry_run=np.bool_(True), seed=np.int64(1)).report.delivered == p.num_missions
+
+
+def test_a_flight_faster_than_the_margin_was_measured_at_is_refused_before_anything_flies(plan):
+    p, s = plan
+    fleet = fleet_from_dict(fleet_dict(p, [f"radio://0/80/2M/E7E7E7E70{k}" for k in range(p.num_drones)]), p)
+    with pytest.raises(UvrpError, match="speed: a flight of Crazyflies at most 0.5 m/s"):
+        fly(p.replace(speed=0.6), s, fleet, dry_run=True)

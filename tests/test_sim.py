@@ -387,7 +387,7 @@ def test_integrator_substeps_keep_a_control_step_within_the_margin():
     assert SimConfig().substeps(2.0) == 5  # 50 mm: five substeps of 10 mm
     assert SimConfig(margin_m=0.015).substeps(0.5) == 1
     assert SimConfig(margin_m=0.01).substeps(0.5) == 2
-    with pytest.raises(UvrpError, match="SimConfig.margin_m: 0 m cannot cover a control step"):
+    with pytest.raises(UvrpError, match="speed: 0.5 m/s flies 0.0125 m per control step .* margin \\(0 m\\)"):
         SimConfig(margin_m=0.0).substeps(0.5)
 
 
@@ -406,3 +406,38 @@ def test_a_fast_plan_flies_in_substeps_and_keeps_the_safety_distance(small_plan)
     p, s = small_plan
     r = simulate(p.replace(speed=2.0), s, seed=0).report
     assert r.delivered == 2 and r.collisions == 0 and r.min_separation_m >= SimConfig().safety_m
+
+
+@pytest.mark.parametrize("wrong", [np.ones((2, 3), bool), np.ones((2, 3), complex), np.full((2, 3), "1.0"),
+                                   np.ma.masked_array(np.zeros((2, 3)), mask=True), np.full((2, 3), 1e200)])
+def test_a_world_answering_what_is_not_a_position_is_refused(small_plan, wrong):
+    p, s = small_plan
+    with pytest.raises(UvrpError, match=r"world.positions\(\): must return a \(2, 3\) array of real coordinates"):
+        simulate(p, s, world=_IdealWorld(p, wrong_after=3, wrong=wrong))
+
+
+class _BrokenWorld(_IdealWorld):
+    def follow(self, setpoints, velocities):
+        if self.steps >= 3:
+            raise RuntimeError("motor 2")
+        super().follow(setpoints, velocities)
+
+    def close(self):
+        raise OSError("radio gone")
+
+
+def test_a_world_that_raises_names_its_method_and_a_failing_close_does_not_hide_why_the_flight_ended(small_plan):
+    p, s = small_plan
+    with pytest.raises(UvrpError, match=r"world.follow\(\): raised RuntimeError: motor 2"):
+        simulate(p, s, world=_BrokenWorld(p))
+
+
+def test_substeps_want_a_positive_speed_and_a_quadrotor_a_period_its_physics_divides():
+    for speed in (math.nan, -1.0, 0.0, "1"):
+        with pytest.raises(UvrpError, match="speed: must be a positive number"):
+            SimConfig().substeps(speed)
+    with pytest.raises(UvrpError, match="more than 64 substeps"):
+        SimConfig(margin_m=1e-320).substeps(0.5)
+    with pytest.raises(UvrpError, match="SimConfig.dt: with quadrotor dynamics a multiple of 1/120 s"):
+        SimConfig(dynamics="quadrotor", dt=0.02)
+    assert SimConfig(gui=np.bool_(False)).gui is False

@@ -18,10 +18,11 @@ from . import _engine, relaxation
 from .callbacks import check_callback, says_stop
 from .errors import UvrpError
 from .evaluation import DEFAULT_MU, check_mu
-from .limits import check_seconds, finite, flag, number_field, shown
+from .limits import check_seconds, finite, flag, named_fields, number_field, shown
 from .model import Problem, check_problem
 
 
+@named_fields
 @dataclass(frozen=True)
 class LowerBound:
     distance: float

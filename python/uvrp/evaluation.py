@@ -9,7 +9,7 @@ from typing import Any
 from . import _engine
 from .errors import SolutionError, UvrpError
 from .model import Problem, Solution, check_problem, check_solution
-from .limits import finite, number_field, shown
+from .limits import finite, named_fields, number_field, shown
 
 DEFAULT_MU = 0.2
 
@@ -21,6 +21,7 @@ def check_mu(mu: float) -> float:
     return number + 0.0  # -0.0 becomes 0.0
 
 
+@named_fields
 @dataclass(frozen=True)
 class Objective:
     """`distance` is J_dist (m), `time` is J_time (s), `cost` is J = mu J_dist + (1 - mu) J_time."""

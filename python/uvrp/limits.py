@@ -1,6 +1,8 @@
 """The limits every edge of uvrp checks against, in one place (the engine has its own copies of
 the numeric ranges of problem data: `crates/engine/src/problem.rs`)."""
 
+import functools
+import inspect
 import json
 import math
 import operator
@@ -145,20 +147,20 @@ def number_field(owner: Any, name: str, low: float = 0.0, high: float = math.inf
             and float(value) == math.inf:
         number = math.inf
     if number is None or not low <= number <= high:
-        span = f"[{low:g}, {high:g}]" if math.isfinite(high) else f"of at least {low:g}"
+        span = f"in [{low:g}, {high:g}]" if math.isfinite(high) else f"of at least {low:g}"
         extra = (" or infinite" if infinite else "") + (" or None" if none else "")
         raise UvrpError(f"{type(owner).__name__}.{name}: must be a number {span}{extra}, got {shown(value)}")
     object.__setattr__(owner, name, number + 0.0)  # numpy's as a float, -0.0 as 0.0
 
 
-def count_field(owner: Any, name: str, *, none: bool = False) -> None:
-    """`number_field` for a whole number of at least 0."""
+def count_field(owner: Any, name: str, *, none: bool = False, high: int = MAX_COUNT) -> None:
+    """`number_field` for a whole number in [0, high]."""
     value = getattr(owner, name)
     if value is None and none:
         return
     number = whole(value)
-    if number is None or number < 0:
-        raise UvrpError(f"{type(owner).__name__}.{name}: must be a whole number of at least 0"
+    if number is None or not 0 <= number <= high:
+        raise UvrpError(f"{type(owner).__name__}.{name}: must be a whole number in [0, {high}]"
                         f"{' or None' if none else ''}, got {shown(value)}")
     object.__setattr__(owner, name, number)
 
@@ -169,3 +171,30 @@ def flag_field(owner: Any, name: str) -> None:
     if value is None:
         raise UvrpError(f"{type(owner).__name__}.{name}: must be true or false, got {shown(getattr(owner, name))}")
     object.__setattr__(owner, name, value)
+
+
+def named_fields(cls):
+    """Class decorator: `cls(...)` (and `dataclasses.replace`) called with a field `cls` has not,
+    too many values, one twice or a required one missing raises a `UvrpError` naming it, where
+    the dataclass's own `__init__` raises a bare TypeError. Costs nothing when the call is right."""
+    init = cls.__init__
+    signature = inspect.signature(init)
+    names = [name for name in signature.parameters if name != "self"]
+
+    @functools.wraps(init)
+    def checked(self, *values, **changes):
+        try:
+            init(self, *values, **changes)
+        except TypeError as e:
+            try:
+                signature.bind(self, *values, **changes)
+            except TypeError as wrong:
+                unknown = next((k for k in changes if k not in names), None)
+                if unknown is not None:
+                    raise UvrpError(f"{cls.__name__}: has no field {shown(unknown)} (its fields: "
+                                    f"{', '.join(names)})") from None
+                raise UvrpError(f"{cls.__name__}: {wrong}") from None
+            raise e
+
+    cls.__init__ = checked
+    return cls

@@ -8,13 +8,14 @@ importing each other.
 from __future__ import annotations
 
 from collections.abc import Callable, Mapping
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, fields
+from types import MappingProxyType
 from typing import Any
 
 from .bounds import LowerBound
 from .errors import UvrpError
 from .evaluation import Objective
-from .limits import count_field, finite, flag_field, number_field, shown, whole
+from .limits import MAX_SEED, count_field, finite, flag_field, named_fields, number_field, shown, whole
 from .model import Solution
 
 OPTIMALITY_TOLERANCE = 1e-6
@@ -27,6 +28,7 @@ def proves_optimal(cost: float, bound: LowerBound | None) -> bool:
     return bound is not None and cost - bound.cost <= OPTIMALITY_TOLERANCE * cost
 
 
+@named_fields
 @dataclass(frozen=True)
 class Progress:
     iteration: int
@@ -47,6 +49,7 @@ ProgressCallback = Callable[[Progress], "bool | None"]
 """Called about every 0.1 s; returning False stops the solver early."""
 
 
+@named_fields
 @dataclass(frozen=True)
 class Result:
     solver: str
@@ -73,19 +76,27 @@ class Result:
                 raise UvrpError(f"Result.{name}: must be a {kind.__name__}, got {type(getattr(self, name)).__name__}")
         if not isinstance(self.solver, str):
             raise UvrpError(f"Result.solver: must be a name, got {shown(self.solver)}")
+        object.__setattr__(self, "params", MappingProxyType(dict(self.params)))  # read-only, the caller's copied
         if self.bound is not None and not isinstance(self.bound, LowerBound):
             raise UvrpError(f"Result.bound: must be a LowerBound or None, got {type(self.bound).__name__}")
-        count_field(self, "seed")
+        count_field(self, "seed", high=MAX_SEED)
         count_field(self, "iterations")
         number_field(self, "runtime_s")
         flag_field(self, "stopped_early")
         flag_field(self, "optimal")
         try:
             history = tuple((int(whole(i)), float(finite(t)), float(finite(j))) for i, t, j in self.history)
-        except (TypeError, ValueError):
-            raise UvrpError("Result.history: must hold (iteration, elapsed s, J) triples of numbers, got "
-                            f"{shown(self.history)}") from None
+        except Exception:  # noqa: BLE001 - not triples of numbers, or an iterator that raises
+            history = None
+        if history is None or any(i < 0 or t < 0 or j < 0 for i, t, j in history):
+            raise UvrpError("Result.history: must hold (iteration, elapsed s, J) triples of numbers of at least 0, "
+                            f"got {shown(self.history)}")
         object.__setattr__(self, "history", history)
+
+    def __reduce__(self):  # `params` may be a read-only view, which pickle cannot copy
+        values = [getattr(self, f.name) for f in fields(self)]
+        values[[f.name for f in fields(self)].index("params")] = dict(self.params)
+        return (Result, tuple(values))
 
     @property
     def cost(self) -> float:

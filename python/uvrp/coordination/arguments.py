@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Mapping, Set
+from numbers import Real
 from typing import Any
 
 from ..errors import UvrpError
@@ -27,7 +28,9 @@ MAX_WAYPOINTS = 500_000
 def number(value: Any, where: str, low: float = -MAX_MAGNITUDE, high: float = MAX_MAGNITUDE, *,
            above: bool = False, infinite: bool = False) -> float:
     """`value` as a float in [low, high] ((low, high] if `above`); +inf too if `infinite`."""
-    if infinite and not isinstance(value, bool) and _is_inf(value):
+    if type(value) is float and (low < value if above else low <= value) and value <= high:
+        return value  # the common case, without a call
+    if infinite and isinstance(value, Real) and not isinstance(value, bool) and _is_inf(value):
         return math.inf
     x = finite(value)
     if x is None or not (low < x if above else low <= x) or x > high:
@@ -37,19 +40,27 @@ def number(value: Any, where: str, low: float = -MAX_MAGNITUDE, high: float = MA
     return x
 
 
-def _is_inf(value: Any) -> bool:
+def _is_inf(value: Real) -> bool:
     try:
         return float(value) == math.inf
-    except Exception:  # noqa: BLE001 - a non-number; `finite` says so
+    except Exception:  # noqa: BLE001 - whatever a subclass's __float__ raises; `finite` says so
         return False
+
+
+def sequence(value: Any, where: str, what: str) -> int:
+    """The length of `value` if it is an ordered sequence (not a string, set or mapping)."""
+    if not isinstance(value, (str, bytes, Set, Mapping)) and hasattr(value, "__getitem__"):
+        try:
+            return len(value)
+        except TypeError:  # numpy's 0-d arrays have __len__ but no length
+            pass
+    raise UvrpError(f"{where}: must be {what}, got {shown(value)}")
 
 
 def point(value: Any, where: str, dims: int | None = None) -> tuple[float, ...]:
     """`value` as a point: a sequence of coordinates (`dims` of them, if given)."""
-    if isinstance(value, (str, bytes, Set, Mapping)) or not hasattr(value, "__len__") \
-            or not hasattr(value, "__getitem__"):
-        raise UvrpError(f"{where}: must be a point (a sequence of coordinates), got {shown(value)}")
-    if len(value) == 0 or dims is not None and len(value) != dims:
+    n = sequence(value, where, "a point (a sequence of coordinates)")
+    if n == 0 or dims is not None and n != dims:
         want = "at least one coordinate" if dims is None else f"{dims} coordinates"
         raise UvrpError(f"{where}: must have {want}, got {shown(value)}")
     return tuple(number(c, f"{where}[{i}]") for i, c in enumerate(value))
@@ -57,10 +68,7 @@ def point(value: Any, where: str, dims: int | None = None) -> tuple[float, ...]:
 
 def points(value: Any, where: str, dims: int | None = None) -> tuple[tuple[float, ...], ...]:
     """`value` as a non-empty sequence of points of one dimension (`dims`, if given)."""
-    if isinstance(value, (str, bytes, Set, Mapping)) or not hasattr(value, "__len__") \
-            or not hasattr(value, "__getitem__"):
-        raise UvrpError(f"{where}: must be a sequence of points, got {shown(value)}")
-    if len(value) == 0:
+    if sequence(value, where, "a sequence of points") == 0:
         raise UvrpError(f"{where}: must hold at least one point")
     first = point(value[0], f"{where}[0]", dims)
     return (first, *(point(p, f"{where}[{i}]", len(first)) for i, p in enumerate(value[1:], 1)))

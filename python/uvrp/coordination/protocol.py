@@ -21,6 +21,7 @@ import random
 from dataclasses import dataclass
 
 from ..errors import UvrpError
+from ..generate import MAX_DRONES
 from ..limits import MAX_SEED, check_int, shown, whole
 from . import arguments
 from .leg_planner import Plan
@@ -47,8 +48,8 @@ class Bus:
 
     def __init__(self, agents: int, latency_s: float, drop_rate: float = 0.0, seed: int = 0) -> None:
         count = whole(agents)
-        if count is None or count < 1:
-            raise UvrpError(f"agents: must be a whole number of at least 1, got {shown(agents)}")
+        if count is None or not 1 <= count <= MAX_DRONES:
+            raise UvrpError(f"agents: must be a whole number in [1, {MAX_DRONES}], got {shown(agents)}")
         seed = check_int("seed", seed, 0, MAX_SEED)
         self.agents = count
         self.latency_s = arguments.number(latency_s, "latency_s", 0.0)

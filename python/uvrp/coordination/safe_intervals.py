@@ -67,10 +67,11 @@ def waypoints(path: Sequence[Point], step: float) -> list[Point]:
     """The path's corners and enough points between them that none are more than `step` apart."""
     path = arguments.points(path, "path")
     step = arguments.number(step, "step", 0.0, above=True)
-    pieces = [max(1, math.ceil(math.dist(p, q) / step)) for p, q in zip(path, path[1:])]
-    if sum(pieces) + 1 > arguments.MAX_WAYPOINTS:
+    ratios = [math.dist(p, q) / step for p, q in zip(path, path[1:])]  # inf for a step of 5e-324
+    if sum(ratios) + len(ratios) + 1 > arguments.MAX_WAYPOINTS:
         raise UvrpError(f"step: cuts the path ({sum(map(math.dist, path, path[1:])):.4g} long) into more than "
                         f"{arguments.MAX_WAYPOINTS:,} waypoints; a larger step cuts it into fewer")
+    pieces = [max(1, math.ceil(r)) for r in ratios]
     out = [path[0]]
     for (p, q), n in zip(zip(path, path[1:]), pieces):
         out.extend(tuple(a + (b - a) * k / n for a, b in zip(p, q)) for k in range(1, n + 1))
@@ -128,6 +129,10 @@ def time_path(path: Sequence[Point], speed: float, depart: float, obstacles: Seq
     if first_move is not None:
         first_move = arguments.number(first_move, "first_move")
     points = waypoints(path, step)
+    flight = sum(map(math.dist, path, path[1:])) / speed
+    if not depart + flight <= arguments.MAX_MAGNITUDE:
+        raise UvrpError(f"speed: {speed:g} flies the path ({sum(map(math.dist, path, path[1:])):.4g} long) from "
+                        f"{depart:g} s to beyond {arguments.MAX_MAGNITUDE:g} s")
     for i, (p, q) in enumerate(zip(points, points[1:])):
         if math.dist(p, q) > SAME_POINT_M and math.dist(p, q) / speed <= TIME_EPS:
             raise UvrpError(f"speed: {speed:g} covers waypoint {i} to {i + 1} ({math.dist(p, q):.3g} apart) in "

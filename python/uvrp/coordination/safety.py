@@ -85,10 +85,12 @@ import math
 from dataclasses import dataclass
 
 from ..errors import UvrpError
+from ..limits import named_fields
 from ..model import Problem
 from . import arguments
 
 
+@named_fields
 @dataclass(frozen=True)
 class Airspace:
     cruise_m: float

@@ -20,7 +20,7 @@ from typing import Any
 import numpy as np
 
 from ..errors import UvrpError
-from ..limits import shown
+from ..limits import named_fields, shown
 from . import arguments
 
 Point = tuple[float, ...]
@@ -31,6 +31,7 @@ TIME_EPS = 1e-9
 SAME_POINT_M = 1e-9
 
 
+@named_fields
 @dataclass(frozen=True)
 class Trajectory:
     """`points[j]` at `times[j]`, straight at constant speed in between; at `points[0]` before
@@ -41,10 +42,8 @@ class Trajectory:
     _arrays: list = field(default_factory=list, init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
-        times = self.times
-        if isinstance(times, (str, bytes)) or not hasattr(times, "__len__") or not hasattr(times, "__getitem__"):
-            raise UvrpError(f"Trajectory.times: must be a sequence of times, got {shown(times)}")
-        times = tuple(arguments.number(t, f"Trajectory.times[{j}]") for j, t in enumerate(times))
+        arguments.sequence(self.times, "Trajectory.times", "a sequence of times")
+        times = tuple(arguments.number(t, f"Trajectory.times[{j}]") for j, t in enumerate(self.times))
         points = arguments.points(self.points, "Trajectory.points")
         if not times or len(times) != len(points):
             raise UvrpError(f"Trajectory: needs as many times as points, at least one; got {len(times)} times "

@@ -19,7 +19,7 @@ from pathlib import Path
 from typing import Any
 
 from ..errors import UvrpError
-from ..generate import generate
+from ..generate import PAPER_SPEED_M_S, generate
 from ..io import json_text
 from ..limits import shown
 from ..solve import solve
@@ -214,7 +214,7 @@ def sim_changes(sim: dict[str, Any] | None) -> tuple[tuple[str, Any], ...]:
     if named is not None:
         raise UvrpError(f"sim: SimConfig's fields are named, got the key {shown(named)}")
     try:
-        SimConfig(**sim)
+        SimConfig(**sim).substeps(PAPER_SPEED_M_S)  # the experiment's problems fly at the paper's speed
     except UvrpError as e:
         raise UvrpError(f"sim: {e}") from None
     return tuple(sorted(sim.items()))

@@ -19,7 +19,7 @@ from ..limits import flag, shown
 from ..model import Problem, Solution, check_plan
 from ..sim import SimConfig, SimReport, simulate
 from ..sim import crazyflie as cf_params
-from ..sim.config import ALTITUDE_M, MARGIN_M, SETTLE_S
+from ..sim.config import ALTITUDE_M, MARGIN_M, QUADROTOR_MAX_SPEED_M_S, SETTLE_S
 from .crazyflies import Commands, CrazyflieWorld, DryRunWorld, FlightAbort, Fence
 from .fleet import Fleet, fleet_from_dict, read_fleet
 
@@ -61,6 +61,9 @@ def fly(problem: Problem, solution: Solution, fleet: Fleet, *, dry_run: bool = F
     if not isinstance(fleet, Fleet):
         raise UvrpError(f"fleet: must be a uvrp.flight.Fleet (see read_fleet), got {type(fleet).__name__}")
     fleet.check(problem)
+    if problem.speed > QUADROTOR_MAX_SPEED_M_S:
+        raise UvrpError(f"speed: a flight of Crazyflies at most {QUADROTOR_MAX_SPEED_M_S:g} m/s (its margin covers "
+                        f"the tracking error measured up to that speed), got {problem.speed:g}")
     dry = flag(dry_run)
     if dry is None:
         raise UvrpError(f"dry_run: must be true or false, got {shown(dry_run)}")

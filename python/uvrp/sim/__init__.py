@@ -118,7 +118,9 @@ def simulate(problem: Problem, solution: Solution, config: SimConfig = SimConfig
     flying, a problem outside the conditions of `uvrp.coordination.safety`.
     `progress(simulated_s, predicted_s)` is called about once per simulated second; it only
     reports (what it returns is ignored: a flight is not left half-flown). `world`:
-    fly in this world instead (`uvrp.flight`: real Crazyflies, or a dry run)."""
+    fly in this world instead (`uvrp.flight`: real Crazyflies, or a dry run; what it must do:
+    `uvrp.sim.world.CheckedWorld`). It is closed however the flight ends; refused before the
+    flight began, it is left to the caller, as it was given."""
     seed = check_int("seed", seed, 0, MAX_SEED)
     check_plan(problem, solution)
     if not isinstance(config, SimConfig):

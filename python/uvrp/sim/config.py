@@ -2,15 +2,15 @@
 
 from __future__ import annotations
 
-import functools
 import math
-from dataclasses import dataclass, fields
+from dataclasses import dataclass
 
 from ..coordination.agent import AgentConfig
 from ..coordination.safety import Airspace
 from ..errors import UvrpError
 from . import crazyflie
-from ..limits import finite, shown
+from .quadrotor import CONTROL_HZ
+from ..limits import finite, flag, named_fields, shown
 
 #: The margin for each kind of dynamics, beyond the safety distance. The single integrator is
 #: exactly on its plan at every control step, but flies straight from one step's setpoint to the
@@ -52,6 +52,7 @@ MAX_SIM_TIME_S = 4 * 3600.0
 MAX_PATH_SAMPLES = 500_000
 
 
+@named_fields
 @dataclass(frozen=True)
 class SimConfig:
     dt: float = 0.025
@@ -112,11 +113,17 @@ class SimConfig:
                 raise UvrpError(f"SimConfig.{name}: must be a number in [{lo:g}, {hi:g}], got {shown(value)}")
             object.__setattr__(self, name, number)  # numpy's numbers as floats (the log is JSON)
         for name in ("gui", "interaction"):
-            if not isinstance(getattr(self, name), bool):
+            switch = flag(getattr(self, name))
+            if switch is None:
                 raise UvrpError(f"SimConfig.{name}: must be true or false, got {shown(getattr(self, name))}")
+            object.__setattr__(self, name, switch)
         if self.dynamics == "quadrotor" and self.dt > QUADROTOR_MAX_DT_S:
             raise UvrpError(f"SimConfig.dt: with quadrotor dynamics at most {QUADROTOR_MAX_DT_S:g} s (the control "
                             f"period its margin was measured at), got {shown(self.dt)}")
+        substeps = self.dt * CONTROL_HZ
+        if self.dynamics == "quadrotor" and abs(substeps - round(substeps)) > 1e-9:
+            raise UvrpError(f"SimConfig.dt: with quadrotor dynamics a multiple of 1/{CONTROL_HZ} s, got "
+                            f"{shown(self.dt)}")
         self.airspace()  # the levels must fit
 
     @property
@@ -129,18 +136,21 @@ class SimConfig:
         240 Hz and whose margin covers what it does between setpoints as measured. Refuses a
         flight the margin cannot cover: a quadrotor faster than it was measured at, or an
         integrator step longer than `MAX_SUBSTEPS` margins."""
+        v = finite(speed)
+        if v is None or v <= 0:
+            raise UvrpError(f"speed: must be a positive number, got {shown(speed)}")
         if self.dynamics == "quadrotor":
-            if speed > QUADROTOR_MAX_SPEED_M_S:
+            if v > QUADROTOR_MAX_SPEED_M_S:
                 raise UvrpError(f"speed: with quadrotor dynamics at most {QUADROTOR_MAX_SPEED_M_S:g} m/s (the speed "
-                                f"its margin was measured at), got {speed:g}")
+                                f"its margin was measured at), got {v:g}")
             return 1
-        step = speed * self.dt
-        k = 1 if step <= self.margin else math.ceil(step / self.margin - 1e-9) if self.margin > 0 else MAX_SUBSTEPS + 1
-        if k > MAX_SUBSTEPS:
-            raise UvrpError(f"SimConfig.margin_m: {self.margin:g} m cannot cover a control step of {step:.3g} m "
-                            f"(speed {speed:g} m/s times dt {self.dt:g} s) in {MAX_SUBSTEPS} substeps; raise "
-                            "margin_m or lower dt")
-        return k
+        step = v * self.dt
+        pieces = step / self.margin if self.margin > 0 else math.inf
+        if pieces > MAX_SUBSTEPS:
+            raise UvrpError(f"speed: {v:g} m/s flies {step:.3g} m per control step (SimConfig.dt {self.dt:g} s), more "
+                            f"than {MAX_SUBSTEPS} substeps of the margin ({self.margin:g} m) can cover; fly slower, or "
+                            "raise SimConfig.margin_m or lower SimConfig.dt")
+        return max(1, math.ceil(pieces - 1e-9))
 
     @property
     def settle(self) -> float:
@@ -164,27 +174,3 @@ class SimConfig:
     def agent(self) -> AgentConfig:
         return AgentConfig(plan_budget_s=self.plan_budget_s, commit_s=self.commit_s, resend_s=self.resend_s,
                            interaction=self.interaction)
-
-
-def _named_only(cls):
-    """`cls(...)` (and `dataclasses.replace`) refuse a field `cls` has not with a `UvrpError`
-    naming it, where the dataclass's own `__init__` raises a bare TypeError."""
-    init, names = cls.__init__, [f.name for f in fields(cls)]
-
-    @functools.wraps(init)
-    def checked(self, *values, **changes):
-        if len(values) > len(names):
-            raise UvrpError(f"{cls.__name__}: takes at most {len(names)} values, got {len(values)}")
-        unknown = next((k for k in changes if k not in names), None)
-        if unknown is not None:
-            raise UvrpError(f"{cls.__name__}: has no field {shown(unknown)} (its fields: {', '.join(names)})")
-        twice = next((k for k in names[:len(values)] if k in changes), None)
-        if twice is not None:
-            raise UvrpError(f"{cls.__name__}.{twice}: given twice")
-        init(self, *values, **changes)
-
-    cls.__init__ = checked
-    return cls
-
-
-SimConfig = _named_only(SimConfig)

@@ -10,6 +10,7 @@ group from the pickup the group's leader reports to the drop.
 
 from __future__ import annotations
 
+import contextlib
 import math
 from collections.abc import Callable
 from dataclasses import dataclass, field
@@ -131,8 +132,11 @@ def fly(problem: Problem, solution: Solution, cfg: SimConfig, seed: int,
                                         for k in range(n)})
             if on_second is not None and step % second_every == 0:
                 on_second(rec.clock)
-    finally:
-        world.close()
+    except BaseException:
+        with contextlib.suppress(Exception):  # what ended the flight is what to report
+            world.close()
+        raise
+    world.close()
     _frame(rec, rec.clock, pos, member_of, final=True)
     return rec, agents, bus, jams
 

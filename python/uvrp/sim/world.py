@@ -18,6 +18,8 @@ from . import crazyflie
 Point3 = tuple[float, float, float]
 #: Longest lead a world may ask for (its setpoints' velocity this far ahead).
 MAX_LEAD_S = 10.0
+#: Largest coordinate a world may report: beyond it a float's spacing nears the margin's scale.
+MAX_COORDINATE_M = 1e9
 
 
 @contextlib.contextmanager
@@ -119,42 +121,65 @@ class World:
 
 class CheckedWorld:
     """A world handed to `simulate` by its caller, held to what the flight loop needs of one:
-    `follow(setpoints, velocities)`, `positions()` (an (n, 3) array), `place_payload(mission,
-    point)`, `close()`, and `lead_s` (horizontal and vertical lead, seconds); `note(kind,
-    mission, drones)` if it has it. What it answers is checked as it answers, so a faulty world
-    ends the flight with a `UvrpError` naming the method instead of corrupting it."""
+    `follow(setpoints, velocities)`, `positions()` (an (n, 3) array of real numbers within
+    `MAX_COORDINATE_M`), `place_payload(mission, point)`, `close()`, and `lead_s` (horizontal and
+    vertical lead, seconds); `note(kind, mission, drones)` if it has it. What it answers is
+    checked as it answers: a faulty world ends the flight with a `UvrpError` naming the method
+    (its own `UvrpError`s, such as a flight abort, pass as they are)."""
 
     def __init__(self, world, drones: int) -> None:
         for name in ("follow", "positions", "place_payload", "close"):
-            if not callable(getattr(world, name, None)):
+            if not callable(_attribute(world, name)):
                 raise UvrpError(f"world: must have a method {name}() (see uvrp.sim.world.CheckedWorld), "
                                 f"{type(world).__name__} has not")
-        lead = getattr(world, "lead_s", None)
+        lead = _attribute(world, "lead_s")
         if not isinstance(lead, (tuple, list)) or len(lead) != 2 \
                 or any(finite(x) is None or not 0.0 <= finite(x) <= MAX_LEAD_S for x in lead):
             raise UvrpError(f"world.lead_s: must be a pair of seconds in [0, {MAX_LEAD_S:g}] (horizontal, "
                             f"vertical), got {shown(lead)}")
         self.world, self.drones = world, drones
         self.lead_s = (finite(lead[0]), finite(lead[1]))
-        if callable(getattr(world, "note", None)):
-            self.note = world.note
+        if callable(_attribute(world, "note")):
+            self.note = lambda *args: self._call("note", *args)
+
+    def _call(self, name: str, *args):
+        try:
+            return getattr(self.world, name)(*args)
+        except UvrpError:
+            raise
+        except Exception as e:  # noqa: BLE001 - the caller's world, whatever it raises
+            raise UvrpError(f"world.{name}(): raised {type(e).__name__}: {e}") from e
 
     def follow(self, setpoints: np.ndarray, velocities: np.ndarray) -> None:
-        self.world.follow(setpoints, velocities)
+        self._call("follow", setpoints, velocities)
 
     def positions(self) -> np.ndarray:
-        answer = self.world.positions()
-        try:
-            out = np.array(answer, dtype=float)
-        except (TypeError, ValueError, OverflowError):
-            out = None
-        if out is None or out.shape != (self.drones, 3) or not np.isfinite(out).all():
-            raise UvrpError(f"world.positions(): must return a ({self.drones}, 3) array of finite coordinates, got "
-                            f"{shown(answer)}")
+        answer = self._call("positions")
+        out = None
+        if not np.ma.isMaskedArray(answer):
+            try:
+                raw = np.asarray(answer)
+                if raw.dtype.kind in "iuf":  # real numbers: not bools, strings, complex or objects
+                    out = raw.astype(float)
+                elif raw.dtype.kind == "O" and all(type(c) in (int, float) for c in raw.ravel()):
+                    out = raw.astype(float)  # ragged-free lists of Python numbers
+            except Exception:  # noqa: BLE001 - whatever the answer's conversion raises
+                out = None
+        if out is None or out.shape != (self.drones, 3) or not (np.abs(out) <= MAX_COORDINATE_M).all():
+            raise UvrpError(f"world.positions(): must return a ({self.drones}, 3) array of real coordinates within "
+                            f"{MAX_COORDINATE_M:g} m, got {shown(answer)}")
         return out
 
     def place_payload(self, mission: int, p: Point3) -> None:
-        self.world.place_payload(mission, p)
+        self._call("place_payload", mission, p)
 
     def close(self) -> None:
-        self.world.close()
+        self._call("close")
+
+
+def _attribute(world, name: str):
+    """`world.name`, or None if it has none or reading it raises."""
+    try:
+        return getattr(world, name, None)
+    except Exception:  # noqa: BLE001 - a property of the caller's world, whatever it raises
+        return None
