@@ -78,6 +78,9 @@ HOSTILE = {
     "agents": lambda: Bus(10**30, 0.01),
     "drop_rate": lambda: Bus(2, 0.01, drop_rate=1.0),
     "airspace.step_m": lambda: Airspace(1.0, 0.05, 0.2, step_m=0.0),
+    "t": lambda: _T.at(math.nan),
+    "t ": lambda: _T.velocity("x"),
+    "offset": lambda: _T.shifted((1.0,)),
 }
 
 

@@ -84,18 +84,28 @@ class Trajectory:
 
     def at(self, t: float) -> Point:
         ts, ps = self.times, self.points
-        if t <= ts[0]:
-            return ps[0]
-        if t >= ts[-1]:
-            return ps[-1]
+        try:
+            if t <= ts[0]:
+                return ps[0]
+            if t >= ts[-1]:
+                return ps[-1]
+        except TypeError:
+            raise UvrpError(f"t: must be a number, got {shown(t)}") from None
+        if t != t:
+            raise UvrpError("t: must be a number, got nan")
         j = bisect.bisect_right(ts, t) - 1
         return _lerp(ps[j], ps[j + 1], (t - ts[j]) / (ts[j + 1] - ts[j]))
 
     def velocity(self, t: float) -> Point:
         """Velocity just after `t` (zero while holding)."""
         ts, ps = self.times, self.points
-        if t < ts[0] or t >= ts[-1]:
-            return (0.0,) * len(ps[0])
+        try:
+            if t < ts[0] or t >= ts[-1]:
+                return (0.0,) * len(ps[0])
+        except TypeError:
+            raise UvrpError(f"t: must be a number, got {shown(t)}") from None
+        if t != t:
+            raise UvrpError("t: must be a number, got nan")
         j = bisect.bisect_right(ts, t) - 1
         dt = ts[j + 1] - ts[j]
         if dt <= TIME_EPS:
@@ -131,6 +141,8 @@ class Trajectory:
 
     def shifted(self, offset: Point) -> Trajectory:
         """The same motion displaced by `offset` (where a group member is, from its centre)."""
+        if len(offset) != len(self.points[0]):
+            raise UvrpError(f"offset: must have {len(self.points[0])} coordinates, got {shown(offset)}")
         return Trajectory.trusted(self.times, tuple(tuple(c + o for c, o in zip(p, offset)) for p in self.points))
 
     def max_speed(self) -> float:
