@@ -36,7 +36,7 @@ _SPACE = Trajectory((0.0,), ((0.0, 0.0, 0.0),))
 HOSTILE = {
     # Each of these once hung, crashed with a raw error, or answered wrongly (the 3-d one).
     "step": lambda: waypoints([(0, 0), (1, 0)], 1e-300),
-    "step ": lambda: time_path([(0, 0), (1e11, 0)], 1.0, 0.0, [], step=0.1),
+    "step ": lambda: time_path([(0, 0), (1e5, 0)], 1.0, 0.0, [], step=0.1),
     "step  ": lambda: waypoints([(0, 0), (1, 0)], 0),
     "path": lambda: time_path([], 1.0, 0.0, [], step=0.1),
     "path[1][0]": lambda: waypoints([(0, 0), (math.nan, 0)], 1.0),
@@ -81,6 +81,14 @@ HOSTILE = {
     "t": lambda: _T.at(math.nan),
     "t ": lambda: _T.velocity("x"),
     "offset": lambda: _T.shifted((1.0,)),
+    "offset[0]": lambda: _T.shifted((math.nan, 0.0)),
+    "t0": lambda: _T.chord_error("x", 1.0),
+    "t1   ": lambda: _T.chord_error(0.0, math.inf),
+    "points[0] ": lambda: Trajectory((0, 1, 2), ((0, 0), (1, 0), (1, 1))).then((0.5,), ((9, 9),)),
+    "depart ": lambda: time_path([(0, 0), (2, 0)], 1e5, 1e11, [], step=2.0),
+    "t  ": lambda: Bus(3, 0.01).due("x"),
+    "message": lambda: Bus(3, 0.01).publish(0.0, "hello"),
+    "Bus": lambda: Bus(3, 0.0, foo=1),
 }
 
 
@@ -347,3 +355,9 @@ def test_the_chord_error_is_the_largest_stray_from_a_straight_move_at_the_waypoi
     # A wait then a move along one line strays along it: at t = 1 it is at 0, the chord at 1.
     wait = Trajectory((0.0, 1.0, 2.0), ((0.0, 0.0), (0.0, 0.0), (2.0, 0.0)))
     assert wait.chord_error(0.0, 2.0) == pytest.approx(1.0)
+
+
+def test_a_re_plan_keeps_the_past_and_starts_where_the_trajectory_is():
+    tr = Trajectory((0.0, 1.0, 2.0), ((0.0, 0.0), (1.0, 0.0), (1.0, 1.0)))
+    again = tr.then((0.5, 1.5), ((0.5, 0.0), (0.5, 1.0)))
+    assert again.at(0.25) == tr.at(0.25) == (0.25, 0.0) and again.at(1.5) == (0.5, 1.0)

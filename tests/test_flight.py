@@ -314,3 +314,11 @@ def test_a_flight_faster_than_the_margin_was_measured_at_is_refused_before_anyth
     fleet = fleet_from_dict(fleet_dict(p, [f"radio://0/80/2M/E7E7E7E70{k}" for k in range(p.num_drones)]), p)
     with pytest.raises(UvrpError, match="speed: a flight of Crazyflies at most 0.5 m/s"):
         fly(p.replace(speed=0.6), s, fleet, dry_run=True)
+
+
+def test_a_flight_with_less_than_the_quadrotors_margin_is_refused(plan):
+    from uvrp.sim import SimConfig
+    p, s = plan
+    fleet = fleet_from_dict(fleet_dict(p, [f"radio://0/80/2M/E7E7E7E70{k}" for k in range(p.num_drones)]), p)
+    with pytest.raises(UvrpError, match="config: a flight of Crazyflies needs at least the quadrotor's margin"):
+        fly(p, s, fleet, dry_run=True, config=SimConfig())

@@ -25,7 +25,8 @@ def result():
     ({"history": [(-1, 0.1, 5.0)]}, "Result.history"), ({"history": 5}, "Result.history"),
     ({"solution": None}, "Result.solution"), ({"stopped_early": "no"}, "Result.stopped_early"),
     ({"bound": 3}, "Result.bound"), ({"params": None}, "Result.params"), ({"solver": 3}, "Result.solver"),
-    ({"bogus": 1}, "Result: has no field 'bogus'"),
+    ({"bogus": 1}, "Result: has no field 'bogus'"), ({"optimal": True, "bound": None}, "Result.optimal"),
+    ({"history": [(2**70, 0.1, 5.0)]}, "Result.history"),
 ])
 def test_a_result_built_wrongly_names_the_field(result, change, field):
     with pytest.raises(UvrpError, match=field.replace("(", r"\(")):
@@ -59,6 +60,7 @@ def test_progress_before_any_plan_may_report_an_endless_cost_and_numpy_numbers_a
 @pytest.mark.parametrize("make, field", [
     (lambda: Objective(1.0, 2.0, 2.0), "Objective.mu: must be a number in \\[0, 1\\]"),
     (lambda: Objective(-1.0, 2.0), "Objective.distance"), (lambda: Objective(1.0), "Objective: missing"),
+    (lambda: LowerBound(1.0, 2.0, proven=1.5).with_proven("x"), "proven"),
     (lambda: LowerBound(1.0, math.inf), "LowerBound.time"), (lambda: LowerBound(1.0, 1.0, proven="1"),
                                                              "LowerBound.proven"),
 ])

@@ -310,7 +310,7 @@ def test_a_plan_too_long_to_sample_is_refused_before_flying():
 def test_numpy_numbers_are_numbers_to_the_simulator():
     p = generate("paper", 2, 2, 4, min_depot_separation=0.6)
     s = solve(p, seed=1, max_iterations=100).solution
-    config = SimConfig(dt=np.float32(0.025), commit_s=np.int64(0))
+    config = SimConfig(dt=np.float32(0.025), commit_s=np.int64(1))
     assert type(config.dt) is float and config.dt == pytest.approx(0.025)
     assert simulate(p, s, config, seed=np.int64(3)).report.delivered == 2
 
@@ -441,3 +441,12 @@ def test_substeps_want_a_positive_speed_and_a_quadrotor_a_period_its_physics_div
     with pytest.raises(UvrpError, match="SimConfig.dt: with quadrotor dynamics a multiple of 1/120 s"):
         SimConfig(dynamics="quadrotor", dt=0.02)
     assert SimConfig(gui=np.bool_(False)).gui is False
+
+
+def test_a_plan_must_reach_every_agent_before_it_takes_effect(small_plan):
+    # Published at the first step after planning, read at the first step after the bus brings it.
+    with pytest.raises(UvrpError, match=r"SimConfig.commit_s: .* at least latency_s \+ 2 dt = 1.004 s"):
+        SimConfig(dt=0.5)
+    p, s = small_plan
+    r = simulate(p, s, SimConfig(dt=0.5, commit_s=1.004), seed=4).report
+    assert r.late_plans == 0 and r.collisions == 0 and r.min_separation_m >= SimConfig().safety_m

@@ -57,7 +57,10 @@ class LowerBound:
 
     def with_proven(self, proven: float) -> LowerBound:
         """This bound with one more proven bound on J (the better of the two is kept)."""
-        best = proven if self.proven is None else max(proven, self.proven)
+        checked = finite(proven)
+        if checked is None or checked < 0:
+            raise UvrpError(f"proven: must be a number of at least 0, got {shown(proven)}")
+        best = checked if self.proven is None else max(checked, self.proven)
         return LowerBound(self.distance, self.time, self.mu, best)
 
 

@@ -285,7 +285,9 @@ def cmd_simulate(a: argparse.Namespace) -> int:
     check_writable(log, "--log")  # known before simulating, not after
     problem = read_problem(a.problem)
     solution = read_solution(a.solution, problem)
-    cfg = SimConfig(latency_s=a.latency_ms / 1000.0, drop_rate=a.drop_rate, gui=a.gui, dynamics=a.dynamics)
+    latency = a.latency_ms / 1000.0  # the protocol's delivery bound follows the bus's latency
+    commit = max(SimConfig.commit_s, SimConfig.least_commit_s(latency, SimConfig.dt))
+    cfg = SimConfig(latency_s=latency, commit_s=commit, drop_rate=a.drop_rate, gui=a.gui, dynamics=a.dynamics)
     with bar("simulating", None, a.quiet, unit="s") as b:
         result = simulate(problem, solution, cfg, seed=a.seed, progress=SimBar(b))
     path = result.write_log(log)

@@ -15,7 +15,7 @@ from typing import Any
 from .bounds import LowerBound
 from .errors import UvrpError
 from .evaluation import Objective
-from .limits import MAX_SEED, count_field, finite, flag_field, named_fields, number_field, shown, whole
+from .limits import MAX_COUNT, MAX_SEED, count_field, finite, flag_field, named_fields, number_field, shown, whole
 from .model import Solution
 
 OPTIMALITY_TOLERANCE = 1e-6
@@ -88,10 +88,12 @@ class Result:
             history = tuple((int(whole(i)), float(finite(t)), float(finite(j))) for i, t, j in self.history)
         except Exception:  # noqa: BLE001 - not triples of numbers, or an iterator that raises
             history = None
-        if history is None or any(i < 0 or t < 0 or j < 0 for i, t, j in history):
+        if history is None or any(not 0 <= i <= MAX_COUNT or t < 0 or j < 0 for i, t, j in history):
             raise UvrpError("Result.history: must hold (iteration, elapsed s, J) triples of numbers of at least 0, "
                             f"got {shown(self.history)}")
         object.__setattr__(self, "history", history)
+        if self.optimal and self.bound is None:
+            raise UvrpError("Result.optimal: a plan is proven optimal only by a bound, and bound is None")
 
     def __reduce__(self):  # `params` may be a read-only view, which pickle cannot copy
         values = [getattr(self, f.name) for f in fields(self)]

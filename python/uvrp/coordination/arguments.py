@@ -18,8 +18,10 @@ from typing import Any
 from ..errors import UvrpError
 from ..limits import finite, shown
 
-#: Largest coordinate, time, speed or clearance accepted (squares stay below 1e24).
-MAX_MAGNITUDE = 1e12
+#: Largest coordinate, time, speed or clearance accepted. Up to it a float's spacing (1.2e-10 at
+#: 1e6) stays below `trajectory.TIME_EPS` and `SAME_POINT_M`, so a move that needs time has it
+#: and two places apart stay apart; squares stay far from overflow.
+MAX_MAGNITUDE = 1e6
 #: Most waypoints a path may be cut into (memory and time grow with them; the simulator's plans
 #: stay below it, see `uvrp.sim.config.MAX_PATH_SAMPLES`).
 MAX_WAYPOINTS = 500_000
@@ -48,12 +50,14 @@ def _is_inf(value: Real) -> bool:
 
 
 def sequence(value: Any, where: str, what: str) -> int:
-    """The length of `value` if it is an ordered sequence (not a string, set or mapping)."""
-    if not isinstance(value, (str, bytes, Set, Mapping)) and hasattr(value, "__getitem__"):
+    """The length of `value` if it is an ordered sequence (not a string, bytes, set or mapping)."""
+    if not isinstance(value, (str, bytes, bytearray, memoryview, Set, Mapping)) and hasattr(value, "__getitem__"):
         try:
-            return len(value)
-        except TypeError:  # numpy's 0-d arrays have __len__ but no length
-            pass
+            n = len(value)
+        except Exception:  # noqa: BLE001 - numpy's 0-d arrays have __len__ but no length, and worse
+            n = -1
+        if n >= 0:
+            return n
     raise UvrpError(f"{where}: must be {what}, got {shown(value)}")
 
 
@@ -63,15 +67,16 @@ def point(value: Any, where: str, dims: int | None = None) -> tuple[float, ...]:
     if n == 0 or dims is not None and n != dims:
         want = "at least one coordinate" if dims is None else f"{dims} coordinates"
         raise UvrpError(f"{where}: must have {want}, got {shown(value)}")
-    return tuple(number(c, f"{where}[{i}]") for i, c in enumerate(value))
+    return tuple(number(value[i], f"{where}[{i}]") for i in range(n))  # by index: `n` items, no more
 
 
 def points(value: Any, where: str, dims: int | None = None) -> tuple[tuple[float, ...], ...]:
     """`value` as a non-empty sequence of points of one dimension (`dims`, if given)."""
-    if sequence(value, where, "a sequence of points") == 0:
+    n = sequence(value, where, "a sequence of points")
+    if n == 0:
         raise UvrpError(f"{where}: must hold at least one point")
     first = point(value[0], f"{where}[0]", dims)
-    return (first, *(point(p, f"{where}[{i}]", len(first)) for i, p in enumerate(value[1:], 1)))
+    return (first, *(point(value[i], f"{where}[{i}]", len(first)) for i in range(1, n)))
 
 
 def window(t0: Any, t1: Any) -> tuple[float, float]:

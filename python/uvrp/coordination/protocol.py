@@ -22,7 +22,7 @@ from dataclasses import dataclass
 
 from ..errors import UvrpError
 from ..generate import MAX_DRONES
-from ..limits import MAX_SEED, check_int, shown, whole
+from ..limits import MAX_SEED, check_int, named_fields, shown, whole
 from . import arguments
 from .leg_planner import Plan
 
@@ -43,6 +43,7 @@ class Progress:
 Message = PlanMessage | Progress
 
 
+@named_fields
 class Bus:
     """Broadcast with latency and random drops; the only link between agents."""
 
@@ -63,6 +64,12 @@ class Bus:
         self.dropped = 0
 
     def publish(self, t: float, message: Message) -> None:
+        t = arguments.number(t, "t")
+        if not isinstance(message, (PlanMessage, Progress)):
+            raise UvrpError(f"message: must be a PlanMessage or a Progress, got {type(message).__name__}")
+        if whole(message.sender) is None or not 0 <= message.sender < self.agents:
+            raise UvrpError(f"message.sender: must be an agent of the bus, 0 to {self.agents - 1}, got "
+                            f"{shown(message.sender)}")
         for receiver in range(self.agents):
             if receiver == message.sender:
                 continue
@@ -74,6 +81,7 @@ class Bus:
 
     def due(self, t: float) -> list[tuple[int, Message]]:
         """The messages that have arrived by `t`, as (receiver, message), in sending order."""
+        t = arguments.number(t, "t")
         out = []
         while self._queue and self._queue[0][0] <= t + 1e-12:
             _, _, receiver, message = heapq.heappop(self._queue)

@@ -24,12 +24,13 @@ trajectory turns, starts or stops inside a step; the simulator flies substeps un
 is within the margin (`uvrp.sim.config.SimConfig.substeps`), so its integrator keeps the
 safety distance at every moment, not only at the steps (measured so too: `sim.flight`
 computes each pair's closest approach over every step). A quadrotor strays by its tracking
-error; every run measures it and reports it beside the margin it planned with. What keeps a quadrotor's error bounded: its reference never moves
-faster than the speed v, and it hovers `uvrp.sim.config.SETTLE_S` at every pickup and drop,
-where plans reverse direction; so those turns do not follow each other faster than the drone
-settles, and their errors do not add up (`benchmarks/bench_tracking.py` measures the worst
-error over zig-zags of every period, with and without the hover; the quadrotor's margin covers
-it with the hover). Corners inside one leg (sidesteps, detours) get no hover: they are covered
+error; every run measures it and reports it beside the margin it planned with. What keeps a
+quadrotor's error bounded: its reference never moves faster than the speed v, and it hovers
+`uvrp.sim.config.SETTLE_S` at every pickup and drop, where plans reverse direction; so those
+turns do not follow each other faster than the drone settles, and their errors do not add up
+(`benchmarks/bench_tracking.py` measures the worst error over zig-zags of every period, with
+and without the hover; the quadrotor's margin covers it with the hover, at the 40 Hz and
+0.5 m/s it was measured at, beyond which the simulator refuses a quadrotor). Corners inside one leg (sidesteps, detours) get no hover: they are covered
 as measured, not by construction.
 A leg is planned only after every higher leg is known, whatever the bus delays or drops
 (`protocol`); a missing message stops planning, never makes it unsafe.
@@ -66,10 +67,13 @@ drops at the parking altitude); a drone's next leg leaving from where it is when
 place while another passes (else arriving once the place stays clear for good); a group lifting
 at its first chance (else once every member is back at its place for good).
 
-**Assumption of the protocol.** Plans take effect `commit_s` after they are published, and
-the argument assumes every agent has them by then (a group's members fly the carry their
-leader planned). Re-sending makes a later delivery unlikely, not impossible; the simulator
-counts plans that arrive late (`late_plans`, 0 in every benchmark run).
+**Assumption of the protocol.** Plans take effect `commit_s` after they are made, and the
+argument assumes every agent has them by then (a group's members fly the carry their leader
+planned). A plan is published at the first control step after its planning budget and read at
+the first step after the bus brings it, so without drops it arrives in time exactly when
+`commit_s >= latency_s + 2 dt`, which `SimConfig` requires. Re-sending makes a later delivery
+after a drop unlikely, not impossible; the simulator counts plans that arrive late
+(`late_plans`, 0 in every benchmark run).
 
 **Conditions** (checked before flying, `check_conditions`): 1. depots at least `clearance_m`
 apart; 2. the parking altitude at least `clearance_m` above the ground level and below the

@@ -29,6 +29,9 @@ Point = tuple[float, ...]
 TIME_EPS = 1e-9
 #: Points closer than this are one place (rounding in sums of offsets).
 SAME_POINT_M = 1e-9
+#: A re-plan (`Trajectory.then`) starts within this of where the trajectory is at its start
+#: (the planner computes that point again, from the same numbers, along another path).
+REPLAN_M = 1e-6
 
 
 @named_fields
@@ -42,8 +45,8 @@ class Trajectory:
     _arrays: list = field(default_factory=list, init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
-        arguments.sequence(self.times, "Trajectory.times", "a sequence of times")
-        times = tuple(arguments.number(t, f"Trajectory.times[{j}]") for j, t in enumerate(self.times))
+        n = arguments.sequence(self.times, "Trajectory.times", "a sequence of times")
+        times = tuple(arguments.number(self.times[j], f"Trajectory.times[{j}]") for j in range(n))
         points = arguments.points(self.points, "Trajectory.points")
         if not times or len(times) != len(points):
             raise UvrpError(f"Trajectory: needs as many times as points, at least one; got {len(times)} times "
@@ -117,10 +120,13 @@ class Trajectory:
         ts = self.times
         return list(ts[bisect.bisect_right(ts, a):bisect.bisect_left(ts, b)])
 
-    def chord_error(self, a: float, b: float) -> float:
-        """How far the trajectory strays on [a, b] from the straight move at constant speed
-        from `at(a)` to `at(b)`: the largest distance at its waypoints inside (a, b), where the
-        difference of two piecewise-linear motions peaks (0 if the move is straight)."""
+    def chord_error(self, t0: float, t1: float) -> float:
+        """How far the trajectory strays on [t0, t1] from the straight move at constant speed
+        from `at(t0)` to `at(t1)`: the largest distance at its waypoints inside (t0, t1), where
+        the difference of two piecewise-linear motions peaks (0 if the move is straight)."""
+        a, b = arguments.window(t0, t1)
+        if math.isinf(b):
+            raise UvrpError("t1: must be finite: a straight move for ever is no move")
         ts = self.times
         lo, hi = bisect.bisect_right(ts, a), bisect.bisect_left(ts, b)
         if lo >= hi:
@@ -129,20 +135,21 @@ class Trajectory:
         return max(math.dist(self.points[j], _lerp(p, q, (ts[j] - a) / (b - a))) for j in range(lo, hi))
 
     def then(self, times: Sequence[float], points: Sequence[Point]) -> Trajectory:
-        """This trajectory up to `times[0]`, then the given moves (a re-plan from there)."""
+        """This trajectory up to `times[0]`, then the given moves (a re-plan from there, which
+        starts where this trajectory is then: the past is never rewritten)."""
         tail = Trajectory(times, points)  # checks the new part; the kept part was checked
         as_trajectory(tail, "points", len(self.points[0]))
         t0 = tail.times[0]
+        here = self.at(t0)
+        if math.dist(here, tail.points[0]) > REPLAN_M:
+            raise UvrpError(f"points[0]: a re-plan at t = {t0:g} must start where the trajectory is then, {here}; "
+                            f"got {tail.points[0]}")
         cut = bisect.bisect_left(self.times, t0 - TIME_EPS)
-        if cut and math.dist(self.points[cut - 1], tail.points[0]) > SAME_POINT_M \
-                and tail.times[0] - self.times[cut - 1] <= TIME_EPS:
-            raise UvrpError(f"Trajectory: jumps to {tail.points[0]} at t = {t0}: a move needs time")
         return Trajectory.trusted((*self.times[:cut], *tail.times), (*self.points[:cut], *tail.points))
 
     def shifted(self, offset: Point) -> Trajectory:
         """The same motion displaced by `offset` (where a group member is, from its centre)."""
-        if len(offset) != len(self.points[0]):
-            raise UvrpError(f"offset: must have {len(self.points[0])} coordinates, got {shown(offset)}")
+        offset = arguments.point(offset, "offset", len(self.points[0]))
         return Trajectory.trusted(self.times, tuple(tuple(c + o for c, o in zip(p, offset)) for p in self.points))
 
     def max_speed(self) -> float:

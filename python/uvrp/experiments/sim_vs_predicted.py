@@ -204,12 +204,14 @@ def _check_flyable(problem) -> None:
 def sim_changes(sim: dict[str, Any] | None) -> tuple[tuple[str, Any], ...]:
     """`sim` as sorted pairs, refusing a field `SimConfig` does not have or a value it refuses
     (checked here, before any trial flies)."""
+    if sim is None:
+        return ()
+    if not isinstance(sim, dict):
+        raise UvrpError(f"sim: expected a mapping of SimConfig fields, got {type(sim).__name__}")
     if not sim:
         return ()
     from ..sim import SimConfig  # PyBullet: only when asked for
 
-    if not isinstance(sim, dict):
-        raise UvrpError(f"sim: expected a mapping of SimConfig fields, got {type(sim).__name__}")
     named = next((k for k in sim if not isinstance(k, str)), None)
     if named is not None:
         raise UvrpError(f"sim: SimConfig's fields are named, got the key {shown(named)}")

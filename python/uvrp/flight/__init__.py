@@ -70,6 +70,9 @@ def fly(problem: Problem, solution: Solution, fleet: Fleet, *, dry_run: bool = F
     cfg = flight_config() if config is None else config
     if not isinstance(cfg, SimConfig):
         raise UvrpError(f"config: must be a uvrp.sim.SimConfig (see flight_config) or None, got {type(cfg).__name__}")
+    if cfg.margin < MARGIN_M["quadrotor"]:
+        raise UvrpError(f"config: a flight of Crazyflies needs at least the quadrotor's margin, "
+                        f"{MARGIN_M['quadrotor']:g} m (its tracking error as measured), got {cfg.margin:g} m")
     air = cfg.airspace()
     fence = Fence.around(problem, air.cruise_m + air.clearance_m)
     if dry:

@@ -64,7 +64,9 @@ class SimConfig:
     plan_budget_s: float = 0.02
     """Simulated time one plan takes to make (runs stay reproducible: the wall time is reported apart)."""
     commit_s: float = 0.1
-    """A plan takes effect this long after it is published (the protocol's delivery bound)."""
+    """A plan takes effect this long after it is made (the protocol's delivery bound). At least
+    `latency_s + 2 dt`: it is published at the first step after `plan_budget_s`, and read at
+    the first step after the bus brings it."""
     resend_s: float = 0.025
     """How often agents re-send plans another agent has not confirmed."""
     dynamics: str = "integrator"
@@ -124,7 +126,16 @@ class SimConfig:
         if self.dynamics == "quadrotor" and abs(substeps - round(substeps)) > 1e-9:
             raise UvrpError(f"SimConfig.dt: with quadrotor dynamics a multiple of 1/{CONTROL_HZ} s, got "
                             f"{shown(self.dt)}")
+        if self.commit_s < self.least_commit_s(self.latency_s, self.dt):
+            raise UvrpError(f"SimConfig.commit_s: a plan must reach every agent before it takes effect: at least "
+                            f"latency_s + 2 dt = {self.least_commit_s(self.latency_s, self.dt):.4g} s, got "
+                            f"{shown(self.commit_s)}")
         self.airspace()  # the levels must fit
+
+    @staticmethod
+    def least_commit_s(latency_s: float, dt: float) -> float:
+        """The shortest `commit_s` the bus allows with this latency and control period."""
+        return latency_s + 2 * dt
 
     @property
     def margin(self) -> float:
@@ -146,10 +157,10 @@ class SimConfig:
             return 1
         step = v * self.dt
         pieces = step / self.margin if self.margin > 0 else math.inf
-        if pieces > MAX_SUBSTEPS:
+        if pieces > MAX_SUBSTEPS * (1 + 1e-9):
             raise UvrpError(f"speed: {v:g} m/s flies {step:.3g} m per control step (SimConfig.dt {self.dt:g} s), more "
-                            f"than {MAX_SUBSTEPS} substeps of the margin ({self.margin:g} m) can cover; fly slower, or "
-                            "raise SimConfig.margin_m or lower SimConfig.dt")
+                            f"than {MAX_SUBSTEPS} substeps of the margin ({self.margin:g} m) can cover; fly slower "
+                            "(or, from Python, raise SimConfig.margin_m or lower SimConfig.dt)")
         return max(1, math.ceil(pieces - 1e-9))
 
     @property

@@ -62,7 +62,6 @@ def fly(problem: Problem, solution: Solution, cfg: SimConfig, seed: int,
     jams = JamMonitor()
     member_of: list[int | None] = [None] * n
     groups: dict[int, tuple[int, ...]] = {}
-    pos = world.positions()
     same_group = np.zeros((n, n), dtype=bool)
     upper = np.triu(np.ones((n, n), dtype=bool), 1)
     colliding: set[tuple[int, int]] = set()
@@ -72,6 +71,7 @@ def fly(problem: Problem, solution: Solution, cfg: SimConfig, seed: int,
     last_change, last_known = 0.0, -1
     step = 0
     try:
+        pos = world.positions()
         while True:
             t = step * cfg.dt
             for receiver, message in bus.due(t):
