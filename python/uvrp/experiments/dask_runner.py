@@ -54,6 +54,14 @@ class DaskRunner:
     def _connect(self, client_type):
         """A client of the scheduler, within `CONNECT_TIMEOUT_S` whatever answers there: Dask's
         own timeout does not cover a peer that accepts and stays silent (it waited for ever)."""
+        where = f"--scheduler {self.scheduler}"
+        if self.scheduler.startswith("tls://"):
+            from distributed.security import Security
+
+            security = Security()  # Dask's configuration, as the client would read it
+            if not (security.tls_ca_file and security.tls_client_cert):
+                raise UvrpError(f"{where}: tls:// needs TLS certificates in Dask's configuration "
+                                "(distributed.comm.tls: ca-file and client.cert)")
         box: dict[str, Any] = {}
 
         def connect() -> None:
@@ -65,7 +73,6 @@ class DaskRunner:
         thread = threading.Thread(target=connect, name="uvrp-dask-connect", daemon=True)
         thread.start()
         thread.join(CONNECT_TIMEOUT_S + 2)
-        where = f"--scheduler {self.scheduler}"
         if thread.is_alive():
             raise UvrpError(f"{where}: no Dask scheduler answered within {CONNECT_TIMEOUT_S} s")
         e = box.get("error")
