@@ -450,3 +450,22 @@ def test_a_plan_must_reach_every_agent_before_it_takes_effect(small_plan):
     p, s = small_plan
     r = simulate(p, s, SimConfig(dt=0.5, commit_s=1.004), seed=4).report
     assert r.late_plans == 0 and r.collisions == 0 and r.min_separation_m >= SimConfig().safety_m
+
+
+def test_a_problem_far_from_the_origin_flies_as_it_does_near_it(small_plan):
+    # Coordinates up to the problem's 1e7 m: the flight does not depend on where it is.
+    p, s = small_plan
+    far = p.replace(drones=tuple(Drone((d.depot[0] + 5e6, d.depot[1] - 9.9e6)) for d in p.drones),
+                    missions=tuple(Mission((m.pickup[0] + 5e6, m.pickup[1] - 9.9e6),
+                                           (m.delivery[0] + 5e6, m.delivery[1] - 9.9e6), m.weight)
+                                   for m in p.missions))
+    near, away = simulate(p, s, seed=1).report, simulate(far, s, seed=1).report
+    assert (away.delivered, away.collisions, away.deadlock) == (2, 0, False)
+    assert away.actual_time_s == near.actual_time_s
+
+
+def test_the_least_commit_allows_for_rounding_and_a_long_latency_is_not_a_deadlock(small_plan):
+    assert SimConfig(dt=0.1, latency_s=0.1, commit_s=0.3).commit_s == 0.3  # 0.1 + 2 * 0.1 is 0.30000000000000004
+    p, s = small_plan
+    r = simulate(p, s, SimConfig(latency_s=10.0, commit_s=10.05), seed=1).report
+    assert (r.delivered, r.deadlock, r.late_plans, r.collisions) == (2, False, 0, 0)

@@ -18,10 +18,13 @@ from typing import Any
 from ..errors import UvrpError
 from ..limits import finite, shown
 
-#: Largest coordinate, time, speed or clearance accepted. Up to it a float's spacing (1.2e-10 at
+#: Largest time, speed or clearance accepted. Up to it a float's spacing (1.2e-10 at
 #: 1e6) stays below `trajectory.TIME_EPS` and `SAME_POINT_M`, so a move that needs time has it
 #: and two places apart stay apart; squares stay far from overflow.
 MAX_MAGNITUDE = 1e6
+#: Largest coordinate: a problem's (`uvrp.model`, 1e7 m) and room around it for formations and
+#: detours. Positions need less resolution than times: a float's spacing at 2e7 is 3.7e-9 m.
+MAX_COORDINATE_M = 2e7
 #: Most waypoints a path may be cut into (memory and time grow with them; the simulator's plans
 #: stay below it, see `uvrp.sim.config.MAX_PATH_SAMPLES`).
 MAX_WAYPOINTS = 500_000
@@ -67,7 +70,8 @@ def point(value: Any, where: str, dims: int | None = None) -> tuple[float, ...]:
     if n == 0 or dims is not None and n != dims:
         want = "at least one coordinate" if dims is None else f"{dims} coordinates"
         raise UvrpError(f"{where}: must have {want}, got {shown(value)}")
-    return tuple(number(value[i], f"{where}[{i}]") for i in range(n))  # by index: `n` items, no more
+    return tuple(number(value[i], f"{where}[{i}]", -MAX_COORDINATE_M, MAX_COORDINATE_M)
+                 for i in range(n))  # by index: `n` items, no more
 
 
 def points(value: Any, where: str, dims: int | None = None) -> tuple[tuple[float, ...], ...]:

@@ -10,6 +10,7 @@ from dataclasses import asdict, dataclass
 from pathlib import Path
 
 from ..coordination import detour
+from ..coordination.legs import legs as plan_legs
 from ..coordination.safety import check_conditions
 from ..errors import UvrpError
 from ..evaluation import evaluate
@@ -144,8 +145,9 @@ def simulate(problem: Problem, solution: Solution, config: SimConfig = SimConfig
         config.substeps(problem.speed)  # refuses a flight the margin cannot cover
     detour.seed(seed)
     cfg = config
-    if cfg.max_time_s is None:
-        cfg = SimConfig(**{**asdict(cfg), "max_time_s": min(3 * predicted.time + 120, MAX_SIM_TIME_S)})
+    if cfg.max_time_s is None:  # each leg waits for the one before it to take effect, at least
+        waits = len(plan_legs(problem, solution)) * cfg.commit_s
+        cfg = SimConfig(**{**asdict(cfg), "max_time_s": min(3 * predicted.time + 120 + waits, MAX_SIM_TIME_S)})
     clock = time.perf_counter()
     rec, agents, bus, monitor = fly(problem, solution, cfg, seed,
                                     None if progress is None else (lambda t: progress(t, predicted.time)), world)

@@ -126,7 +126,7 @@ class SimConfig:
         if self.dynamics == "quadrotor" and abs(substeps - round(substeps)) > 1e-9:
             raise UvrpError(f"SimConfig.dt: with quadrotor dynamics a multiple of 1/{CONTROL_HZ} s, got "
                             f"{shown(self.dt)}")
-        if self.commit_s < self.least_commit_s(self.latency_s, self.dt):
+        if self.commit_s < self.least_commit_s(self.latency_s, self.dt) - 1e-9:  # 0.1 + 0.2 is 0.30000000000000004
             raise UvrpError(f"SimConfig.commit_s: a plan must reach every agent before it takes effect: at least "
                             f"latency_s + 2 dt = {self.least_commit_s(self.latency_s, self.dt):.4g} s, got "
                             f"{shown(self.commit_s)}")
