@@ -9,6 +9,7 @@ that would print a traceback fails the test with that exception.
 from __future__ import annotations
 
 import contextlib
+import copy
 import io
 import json
 import math
@@ -82,7 +83,11 @@ WEIRD_NUMBERS = [0, -0.0, 1, -1, 2, 0.5, 1e-320, 5e-324, 1e-9, 1e308, -1e308, 2e
 WEIRD_VALUES = [None, True, False, "1", "", "NaN", [], [1], [1, 2, 3], {}, {"x": 1}, [[1, 2]]]
 number = st.one_of(st.sampled_from(WEIRD_NUMBERS), st.floats(allow_nan=True, allow_infinity=True),
                    st.integers(min_value=-(10**30), max_value=10**30))
-value = st.one_of(number, st.sampled_from(WEIRD_VALUES))
+# Copies: the strategies below change what they drew in place, and a shared list changed in
+# place (a WEIRD_VALUES list set as "drones", then one of its items replaced) corrupts every
+# later example, up to a list that contains itself.
+weird = st.sampled_from(WEIRD_VALUES).map(copy.deepcopy)
+value = st.one_of(number, weird)
 
 
 def _dump(data) -> str:
@@ -127,7 +132,7 @@ def damaged_problem(draw):
 @st.composite
 def damaged_solution(draw):
     data = json.loads(json.dumps(GOOD_SOLUTION))
-    index = st.one_of(st.integers(-3, 5), st.sampled_from([2**63, 2**64, 10**30, -(2**70)]), st.sampled_from(WEIRD_VALUES))
+    index = st.one_of(st.integers(-3, 5), st.sampled_from([2**63, 2**64, 10**30, -(2**70)]), weird)
     for _ in range(draw(st.integers(1, 3))):
         where = draw(st.sampled_from(["order", "group", "drones", "remove", "format"]))
         if where == "order":
