@@ -107,6 +107,16 @@ def finite(value: Any) -> float | None:
     return number if type(number) is float and math.isfinite(number) else None
 
 
+def plus_infinity(value: Any) -> bool:
+    """Whether `value` is a real number (not a bool) that is +inf as a float."""
+    if isinstance(value, bool) or not isinstance(value, Real):
+        return False
+    try:
+        return float(value) == math.inf
+    except Exception:  # noqa: BLE001 - whatever a subclass's __float__ raises
+        return False
+
+
 def flag(value: Any) -> bool | None:
     """`value` as a bool if it is True or False (numpy's too), else None: a string such as
     "no", or 1, is not a switch."""
@@ -142,10 +152,7 @@ def number_field(owner: Any, name: str, low: float = 0.0, high: float = math.inf
     value = getattr(owner, name)
     if value is None and none:
         return
-    number = finite(value)
-    if number is None and infinite and not isinstance(value, bool) and isinstance(value, Real) \
-            and float(value) == math.inf:
-        number = math.inf
+    number = math.inf if infinite and plus_infinity(value) else finite(value)
     if number is None or not low <= number <= high:
         span = f"in [{low:g}, {high:g}]" if math.isfinite(high) else f"of at least {low:g}"
         extra = (" or infinite" if infinite else "") + (" or None" if none else "")

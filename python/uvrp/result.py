@@ -96,9 +96,7 @@ class Result:
             raise UvrpError("Result.optimal: a plan is proven optimal only by a bound, and bound is None")
 
     def __reduce__(self):  # `params` may be a read-only view, which pickle cannot copy
-        values = [getattr(self, f.name) for f in fields(self)]
-        values[[f.name for f in fields(self)].index("params")] = dict(self.params)
-        return (Result, tuple(values))
+        return (Result, tuple(dict(self.params) if f.name == "params" else getattr(self, f.name) for f in fields(self)))
 
     @property
     def cost(self) -> float:

@@ -12,11 +12,10 @@ from __future__ import annotations
 
 import math
 from collections.abc import Mapping, Set
-from numbers import Real
 from typing import Any
 
 from ..errors import UvrpError
-from ..limits import finite, shown
+from ..limits import finite, plus_infinity, shown
 
 #: Largest time, speed or clearance accepted. Up to it a float's spacing (1.2e-10 at
 #: 1e6) stays below `trajectory.TIME_EPS` and `SAME_POINT_M`, so a move that needs time has it
@@ -35,7 +34,7 @@ def number(value: Any, where: str, low: float = -MAX_MAGNITUDE, high: float = MA
     """`value` as a float in [low, high] ((low, high] if `above`); +inf too if `infinite`."""
     if type(value) is float and (low < value if above else low <= value) and value <= high:
         return value  # the common case, without a call
-    if infinite and isinstance(value, Real) and not isinstance(value, bool) and _is_inf(value):
+    if infinite and plus_infinity(value):
         return math.inf
     x = finite(value)
     if x is None or not (low < x if above else low <= x) or x > high:
@@ -43,13 +42,6 @@ def number(value: Any, where: str, low: float = -MAX_MAGNITUDE, high: float = MA
         right = ", inf]" if infinite else f", {high:g}]"
         raise UvrpError(f"{where}: must be a number in {left}{low:g}{right}, got {shown(value)}")
     return x
-
-
-def _is_inf(value: Real) -> bool:
-    try:
-        return float(value) == math.inf
-    except Exception:  # noqa: BLE001 - whatever a subclass's __float__ raises; `finite` says so
-        return False
 
 
 def sequence(value: Any, where: str, what: str) -> int:

@@ -129,14 +129,14 @@ def time_path(path: Sequence[Point], speed: float, depart: float, obstacles: Seq
     if first_move is not None:
         first_move = arguments.number(first_move, "first_move")
     points = waypoints(path, step)
-    flight = sum(map(math.dist, path, path[1:])) / speed
-    if not depart + flight <= arguments.MAX_MAGNITUDE:
-        raise UvrpError(f"speed: {speed:g} flies the path ({sum(map(math.dist, path, path[1:])):.4g} long) from "
-                        f"{depart:g} s to beyond {arguments.MAX_MAGNITUDE:g} s")
-    for i, (p, q) in enumerate(zip(points, points[1:])):
-        if math.dist(p, q) > SAME_POINT_M and math.dist(p, q) / speed <= TIME_EPS:
-            raise UvrpError(f"speed: {speed:g} covers waypoint {i} to {i + 1} ({math.dist(p, q):.3g} apart) in "
-                            f"less than {TIME_EPS:g} s, which counts as no time; a move needs time")
+    length = sum(map(math.dist, path, path[1:]))
+    if not depart + length / speed <= arguments.MAX_MAGNITUDE:
+        raise UvrpError(f"speed: {speed:g} flies the path ({length:.4g} long) from {depart:g} s to beyond "
+                        f"{arguments.MAX_MAGNITUDE:g} s")
+    for i, d in enumerate(map(math.dist, points, points[1:])):
+        if d > SAME_POINT_M and d / speed <= TIME_EPS:
+            raise UvrpError(f"speed: {speed:g} covers waypoint {i} to {i + 1} ({d:.3g} apart) in less than "
+                            f"{TIME_EPS:g} s, which counts as no time; a move needs time")
     free = all_safe_intervals(points, obstacles, depart)
     start = next((j for j, (s, e) in enumerate(free[0]) if s <= depart + TIME_EPS and depart < e), None)
     if start is None:
