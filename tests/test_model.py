@@ -58,7 +58,8 @@ def test_extra_keys_are_immutable_all_the_way_down(line_pair, tmp_path):
                lambda: p.extra["meta"].pop("n"), lambda: p.extra["meta"].clear(),
                lambda: tags[1].setdefault("c", 0), lambda: tags.append(5), lambda: ids.sort(reverse=True),
                lambda: ids.__setitem__(0, 9), lambda: ids.extend([1]), lambda: ids.__iadd__([1]),
-               lambda: ids.__delitem__(0), lambda: ids.reverse()]
+               lambda: ids.__delitem__(0), lambda: ids.reverse(), lambda: p.extra.__setitem__("x", 1),
+               lambda: p.extra.__delitem__("ids")]
     for change in changes:
         with pytest.raises(TypeError, match="immutable"):
             change()
@@ -97,7 +98,8 @@ def test_extra_keys_are_kept_as_a_file_gives_them_back(line_pair, tmp_path):
 
 def test_extra_keys_are_frozen_but_given_out_plain(line_pair):
     p = line_pair.replace(extra={"a": {"b": 1}, "l": [1]})
-    for change in (lambda: p.extra["a"].__init__(z=9), lambda: p.extra["l"].__init__([7])):
+    for change in (lambda: p.extra["a"].__init__(z=9), lambda: p.extra["l"].__init__([7]),
+                   lambda: p.extra.__init__()):
         with pytest.raises(TypeError, match="immutable"):
             change()
     data = problem_to_dict(p)

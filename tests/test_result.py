@@ -3,6 +3,7 @@
 
 import copy
 import dataclasses
+import json
 import math
 import pickle
 
@@ -38,7 +39,18 @@ def test_a_result_pickles_and_copies_with_its_read_only_params(result):
     assert again == result and again.summary() == result.summary()
     assert copy.deepcopy(result) == result
     with pytest.raises(TypeError):
-        again.params["seed"] = 3  # a read-only view, as the solver gave it
+        again.params["seed"] = 3  # read-only, as the solver gave it
+
+
+def test_a_result_and_its_problem_turn_into_plain_data(result):
+    # dataclasses.asdict deep-copies every value: the read-only params and extras, and the
+    # problem's engine twin, once made it fail.
+    p = generate("paper", 3, 6, 7).replace(extra={"a": {"b": [1, {"c": 2}]}})
+    as_data = dataclasses.asdict(p)
+    assert as_data["extra"] == {"a": {"b": [1, {"c": 2}]}} and "engine" not in as_data
+    assert json.loads(json.dumps(as_data["extra"])) == as_data["extra"]
+    assert dataclasses.asdict(result)["params"] == dict(result.params)
+    assert copy.copy(p) == p and copy.deepcopy(p).engine.required == p.engine.required
 
 
 @pytest.mark.parametrize("values, field", [

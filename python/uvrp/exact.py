@@ -44,7 +44,6 @@ from __future__ import annotations
 import heapq
 import math
 from dataclasses import dataclass
-from types import MappingProxyType
 from typing import Any
 
 from . import relaxation
@@ -184,7 +183,7 @@ def _result(problem, mu, seed, params, plans, bound: LowerBound, search: _Search
         runtime_s=clock.elapsed(),
         iterations=search.solutions,
         stopped_early=not search.finished,
-        params=MappingProxyType(dict(params)),
+        params=params,
         bound=bound,
         optimal=proves_optimal(objective.cost, bound),
     )

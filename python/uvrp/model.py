@@ -9,7 +9,6 @@ from __future__ import annotations
 import dataclasses
 from collections.abc import Iterable, Mapping, Sequence, Set
 from dataclasses import dataclass, field
-from types import MappingProxyType
 from typing import Any
 
 import numpy as np
@@ -53,52 +52,72 @@ def _known(item: Any, changes: Mapping[str, Any], error: type[Exception]) -> Non
             raise error(f"replace: no field {name!r} (fields: {', '.join(fields)})")
 
 
-_NO_EXTRA: Mapping[str, Any] = MappingProxyType({})
-
-
 #: How deep an extra value may nest: a mission's extras sit three levels into a problem file,
 #: which `uvrp.io` reads at most `limits.MAX_DEPTH` deep, so what is accepted can be read back.
 EXTRA_DEPTH = MAX_DEPTH - 3
 
 
 def _refuse(self: Any, *args: Any, **kwargs: Any) -> None:
-    raise TypeError("extra keys are immutable: make a new object with replace(extra=...)")
+    raise TypeError(f"{type(self).__name__} is immutable (extra keys, a result's params): make a new object with replace(...)")
+
+
+# The frozen containers just filled by `__new__`, whose `__init__` (the same construction) is
+# let through once; any other call to it is a change, and refused.
+_being_made: set[int] = set()
+
+
+def _made(item: Any) -> None:
+    try:
+        _being_made.remove(id(item))
+    except KeyError:
+        _refuse(item)
 
 
 class FrozenDict(dict):
-    """A JSON object inside an extra key: a dict (json writes it, `==` compares it with dicts)
-    that refuses every change, so a problem's extra keys are immutable all the way down.
-    `uvrp.io.problem_to_dict` gives plain dicts and lists back."""
+    """A read-only dict: a problem's extra keys (immutable all the way down) and a result's
+    params. Made like a dict, `FrozenDict(items)`, so `copy`, `pickle` and
+    `dataclasses.asdict` work on what holds one; after that it refuses every change. It is a
+    dict, so json writes it and `==` compares it with dicts. `uvrp.io.problem_to_dict` gives
+    plain dicts and lists back."""
 
     __slots__ = ()
-    __init__ = __setitem__ = __delitem__ = __ior__ = __setattr__ = __delattr__ = _refuse  # type: ignore[assignment]
+    __setitem__ = __delitem__ = __ior__ = __setattr__ = __delattr__ = _refuse  # type: ignore[assignment]
     clear = pop = popitem = setdefault = update = _refuse  # type: ignore[assignment]
 
+    def __new__(cls, *args: Any, **kwargs: Any) -> "FrozenDict":
+        made = dict.__new__(cls)
+        dict.__init__(made, *args, **kwargs)
+        _being_made.add(id(made))
+        return made
+
+    def __init__(self, *args: Any, **kwargs: Any) -> None:
+        _made(self)
+
     def __reduce__(self) -> tuple[Any, ...]:  # pickle and copy would set the items one by one
-        return (_frozen_dict, (dict(self),))
+        return (FrozenDict, (dict(self),))
 
 
 class FrozenList(list):
     """A JSON list inside an extra key: a list that refuses every change (see `FrozenDict`)."""
 
     __slots__ = ()
-    __init__ = __setitem__ = __delitem__ = __iadd__ = __imul__ = __setattr__ = __delattr__ = _refuse  # type: ignore[assignment]
+    __setitem__ = __delitem__ = __iadd__ = __imul__ = __setattr__ = __delattr__ = _refuse  # type: ignore[assignment]
     append = extend = insert = remove = pop = clear = sort = reverse = _refuse  # type: ignore[assignment]
 
+    def __new__(cls, *args: Any) -> "FrozenList":
+        made = list.__new__(cls)
+        list.__init__(made, *args)
+        _being_made.add(id(made))
+        return made
+
+    def __init__(self, *args: Any) -> None:
+        _made(self)
+
     def __reduce__(self) -> tuple[Any, ...]:
-        return (_frozen_list, (list(self),))
+        return (FrozenList, (list(self),))
 
 
-def _frozen_dict(items: Any) -> FrozenDict:
-    made = dict.__new__(FrozenDict)
-    dict.__init__(made, items)  # its own __init__ refuses, as a second call would change it
-    return made
-
-
-def _frozen_list(items: Any) -> FrozenList:
-    made = list.__new__(FrozenList)
-    list.__init__(made, items)
-    return made
+_NO_EXTRA: Mapping[str, Any] = FrozenDict()
 
 
 class _NotJson(Exception):
@@ -124,7 +143,7 @@ def _frozen(extra: Mapping[str, Any] | None, fields: frozenset[str], where: str 
     for key in kept:  # the keys as they will be written (a str subclass may compare otherwise)
         if key in fields:
             raise ProblemError(f"{where}: {key!r} is a field of its own, not an extra key")
-    return MappingProxyType(kept)
+    return kept
 
 
 def _json_value(value: Any, depth: int) -> Any:
@@ -154,7 +173,7 @@ def _json_value(value: Any, depth: int) -> Any:
                 raise
         if len(out) != count:
             raise _NotJson("two keys are one string once written")
-        return _frozen_dict(out)
+        return FrozenDict(out)
     if isinstance(value, (list, tuple)):
         items = []
         for j, item in enumerate(value):
@@ -163,7 +182,7 @@ def _json_value(value: Any, depth: int) -> Any:
             except _NotJson as e:
                 e.where = f"[{j}]{e.where}"
                 raise
-        return _frozen_list(items)
+        return FrozenList(items)
     if isinstance(value, str):
         return str.__str__(value)
     if isinstance(value, np.generic) and isinstance(value.item(), (bool, int, float, str)):
@@ -275,7 +294,6 @@ class Problem:
     pickup_time: float = 0.0
     dropoff_time: float = 0.0
     extra: Mapping[str, Any] = field(default_factory=dict, compare=False, repr=False)
-    engine: _engine.Problem = field(init=False, compare=False, repr=False)
 
     def __post_init__(self) -> None:
         for name in ("drones", "missions"):
@@ -303,7 +321,13 @@ class Problem:
             )
         except ValueError as e:
             raise ProblemError(str(e)) from None
-        object.__setattr__(self, "engine", engine)
+        # Not a field: the twin is not data of the problem, and `dataclasses.asdict` would copy it.
+        object.__setattr__(self, "_twin", engine)
+
+    @property
+    def engine(self) -> _engine.Problem:
+        """The engine's copy of this problem, which every solver and evaluation reads."""
+        return self._twin  # type: ignore[attr-defined]
 
     @property
     def num_drones(self) -> int:

@@ -9,14 +9,13 @@ from __future__ import annotations
 
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field, fields
-from types import MappingProxyType
 from typing import Any
 
 from .bounds import LowerBound
 from .errors import UvrpError
 from .evaluation import Objective
 from .limits import MAX_COUNT, MAX_SEED, count_field, finite, flag_field, named_fields, number_field, shown, whole
-from .model import Solution
+from .model import FrozenDict, Solution
 
 OPTIMALITY_TOLERANCE = 1e-6
 """A plan is called optimal when its exact `J` is within this fraction of `J` above a lower
@@ -76,7 +75,7 @@ class Result:
                 raise UvrpError(f"Result.{name}: must be a {kind.__name__}, got {type(getattr(self, name)).__name__}")
         if not isinstance(self.solver, str):
             raise UvrpError(f"Result.solver: must be a name, got {shown(self.solver)}")
-        object.__setattr__(self, "params", MappingProxyType(dict(self.params)))  # read-only, the caller's copied
+        object.__setattr__(self, "params", FrozenDict(self.params))  # read-only, the caller's copied
         if self.bound is not None and not isinstance(self.bound, LowerBound):
             raise UvrpError(f"Result.bound: must be a LowerBound or None, got {type(self.bound).__name__}")
         count_field(self, "seed", high=MAX_SEED)
@@ -95,8 +94,8 @@ class Result:
         if self.optimal and self.bound is None:
             raise UvrpError("Result.optimal: a plan is proven optimal only by a bound, and bound is None")
 
-    def __reduce__(self):  # `params` may be a read-only view, which pickle cannot copy
-        return (Result, tuple(dict(self.params) if f.name == "params" else getattr(self, f.name) for f in fields(self)))
+    def __reduce__(self):  # through the constructor, so what is unpickled is checked
+        return (Result, tuple(getattr(self, f.name) for f in fields(self)))
 
     @property
     def cost(self) -> float:

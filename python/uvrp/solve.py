@@ -10,7 +10,6 @@ the engine caps the bound's work deterministically. `Result.runtime_s` is the ca
 from __future__ import annotations
 
 from collections.abc import Mapping
-from types import MappingProxyType
 from typing import Any
 
 from . import _engine
@@ -109,7 +108,7 @@ def _solve_with_engine(
         iterations=run.iterations,
         stopped_early=run.stopped_early,
         history=run.history,
-        params=MappingProxyType({**_engine.default_params(solver), **given}),
+        params={**_engine.default_params(solver), **given},
         bound=bound,
         optimal=proves_optimal(objective.cost, bound),
     )
