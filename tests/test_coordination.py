@@ -89,7 +89,17 @@ HOSTILE = {
     "t  ": lambda: Bus(3, 0.01).due("x"),
     "message": lambda: Bus(3, 0.01).publish(0.0, "hello"),
     "Bus": lambda: Bus(3, 0.0, foo=1),
+    # A hot path once left these to its comparisons: an array's truth value, True as 1 s.
+    "t   ": lambda: _T.at(np.array([0.5, 0.7])),
+    "t    ": lambda: _T.at(True),
+    "t     ": lambda: _T.velocity(np.array([0.5])),
 }
+
+
+def test_a_trajectory_takes_any_plain_number_as_a_time():
+    assert _T.at(np.float32(0.5)) == _T.at(0.5) == (0.5, 0.0)
+    assert _T.at(np.int64(0)) == (0.0, 0.0) and _T.at(1) == (1.0, 0.0) and _T.velocity(np.float64(0.5)) == (1.0, 0.0)
+    assert _T.at(-math.inf) == (0.0, 0.0) and _T.at(math.inf) == (1.0, 0.0)
 
 
 @pytest.mark.parametrize("name", HOSTILE)

@@ -34,6 +34,13 @@ SAME_POINT_M = 1e-9
 REPLAN_M = 1e-6
 
 
+def _time(t: Any) -> float:
+    """A time given as other than a float: an int or numpy number, not a bool or an array."""
+    if isinstance(t, (bool, np.bool_)) or not isinstance(t, (int, float, np.integer, np.floating)):
+        raise UvrpError(f"t: must be a number, got {shown(t)}")
+    return float(t)
+
+
 @named_fields
 @dataclass(frozen=True)
 class Trajectory:
@@ -87,13 +94,12 @@ class Trajectory:
 
     def at(self, t: float) -> Point:
         ts, ps = self.times, self.points
-        try:
-            if t <= ts[0]:
-                return ps[0]
-            if t >= ts[-1]:
-                return ps[-1]
-        except TypeError:
-            raise UvrpError(f"t: must be a number, got {shown(t)}") from None
+        if type(t) is not float:  # a hot path: one check for the common case
+            t = _time(t)
+        if t <= ts[0]:
+            return ps[0]
+        if t >= ts[-1]:
+            return ps[-1]
         if t != t:
             raise UvrpError("t: must be a number, got nan")
         j = bisect.bisect_right(ts, t) - 1
@@ -102,11 +108,10 @@ class Trajectory:
     def velocity(self, t: float) -> Point:
         """Velocity just after `t` (zero while holding)."""
         ts, ps = self.times, self.points
-        try:
-            if t < ts[0] or t >= ts[-1]:
-                return (0.0,) * len(ps[0])
-        except TypeError:
-            raise UvrpError(f"t: must be a number, got {shown(t)}") from None
+        if type(t) is not float:
+            t = _time(t)
+        if t < ts[0] or t >= ts[-1]:
+            return (0.0,) * len(ps[0])
         if t != t:
             raise UvrpError("t: must be a number, got nan")
         j = bisect.bisect_right(ts, t) - 1
