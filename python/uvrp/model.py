@@ -117,6 +117,19 @@ class FrozenList(list):
         return (FrozenList, (list(self),))
 
 
+def _frozen_dict(items: dict[str, Any]) -> FrozenDict:
+    """`FrozenDict(items)` without the construction's bookkeeping (a file can hold millions)."""
+    made = dict.__new__(FrozenDict)
+    dict.__init__(made, items)
+    return made
+
+
+def _frozen_list(items: list[Any]) -> FrozenList:
+    made = list.__new__(FrozenList)
+    list.__init__(made, items)
+    return made
+
+
 _NO_EXTRA: Mapping[str, Any] = FrozenDict()
 
 
@@ -160,6 +173,8 @@ def _json_value(value: Any, depth: int) -> Any:
         return value
     if depth > EXTRA_DEPTH:
         raise _NotJson(f"nested more than {EXTRA_DEPTH} levels deep (a circular value is)")
+    if kind is list:  # before the slower test for a Mapping: a file can hold millions of lists
+        return _json_list(value, depth)
     if isinstance(value, Mapping):
         out, count = {}, 0
         for key, item in value.items():
@@ -173,16 +188,9 @@ def _json_value(value: Any, depth: int) -> Any:
                 raise
         if len(out) != count:
             raise _NotJson("two keys are one string once written")
-        return FrozenDict(out)
+        return _frozen_dict(out)
     if isinstance(value, (list, tuple)):
-        items = []
-        for j, item in enumerate(value):
-            try:
-                items.append(_json_value(item, depth + 1))
-            except _NotJson as e:
-                e.where = f"[{j}]{e.where}"
-                raise
-        return FrozenList(items)
+        return _json_list(value, depth)
     if isinstance(value, str):
         return str.__str__(value)
     if isinstance(value, np.generic) and isinstance(value.item(), (bool, int, float, str)):
@@ -193,6 +201,21 @@ def _json_value(value: Any, depth: int) -> Any:
         return _json_value(float.__float__(value), depth)
     raise _NotJson(f"must hold only JSON values (finite numbers, strings, true/false, null, lists, "
                    f"objects), got a {kind.__name__}")
+
+
+def _json_list(value: list[Any] | tuple[Any, ...], depth: int) -> FrozenList:
+    items = []
+    for j, item in enumerate(value):
+        kind = type(item)  # plain strings and numbers inline, without a call each
+        if kind is str or kind is int and -LARGEST_FLOAT <= item <= LARGEST_FLOAT or kind is float and item - item == 0.0:
+            items.append(item)
+            continue
+        try:
+            items.append(_json_value(item, depth + 1))
+        except _NotJson as e:
+            e.where = f"[{j}]{e.where}"
+            raise
+    return _frozen_list(items)
 
 
 def plain(value: Any) -> Any:
