@@ -144,3 +144,23 @@ def test_an_output_name_ending_in_a_separator_is_refused(tmp_path, capsys):
         main(["generate", "-o", str(tmp_path / "new") + "/"])
     assert e.value.code == 2 and "names a folder" in capsys.readouterr().err
     assert not (tmp_path / "new").exists()
+
+
+def test_outputs_are_checked_before_the_work_and_a_refused_command_leaves_nothing(tmp_path, capsys, monkeypatch):
+    p = _write(tmp_path / "p.json", PROBLEM)
+    monkeypatch.setattr("uvrp.cli.solve", lambda *a, **k: pytest.fail("searched before checking -o"))
+    assert main(["solve", str(p), "-o", str(p / "s.json"), "-q"]) == 2  # a place under a file
+    assert "-o" in capsys.readouterr().err
+    # Refused after parsing (a scheduler's address), or by argparse (exact is not swept): the
+    # output folder, which did not exist, still does not.
+    assert main(["experiment", "sim-vs-predicted", "--scheduler", "nowhere", "-o", str(tmp_path / "a" / "b")]) == 2
+    with pytest.raises(SystemExit):
+        main(["experiment", "pareto", "--solvers", "exact", "-o", str(tmp_path / "c")])
+    assert main(["plot", str(p), str(tmp_path / "missing.json"), "-o", str(tmp_path / "d")]) == 2
+    assert sorted(f.name for f in tmp_path.iterdir()) == ["p.json"]
+
+
+def test_an_unknown_option_points_to_its_subcommands_help(capsys):
+    with pytest.raises(SystemExit):
+        main(["experiment", "pareto", "--bogus"])
+    assert "unrecognized arguments: --bogus (see: uvrp experiment pareto --help)" in capsys.readouterr().err

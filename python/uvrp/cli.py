@@ -112,6 +112,13 @@ class _Parser(argparse.ArgumentParser):
     def error(self, message: str) -> NoReturn:
         self.exit(2, f"uvrp: error: {_one_line(message)} (see: {self.prog} --help)\n")
 
+    def parse_known_args(self, args: Any = None, namespace: Any = None) -> Any:
+        # Each subcommand refuses what it does not know itself, so the error points to its help.
+        parsed, extras = super().parse_known_args(args, namespace)
+        if extras:
+            self.error(f"unrecognized arguments: {' '.join(extras)}")
+        return parsed, extras
+
 
 # ---- Ctrl-C: the first one stops the search and keeps its best plan, a second one aborts.
 
@@ -154,6 +161,10 @@ def _json(data: Any) -> str:
     return json.dumps(clean(data), allow_nan=False)
 
 
+#: The solvers an experiment sweeps (not `exact`, whose every run takes its whole time limit).
+SWEEP_SOLVERS = tuple(s for s in SOLVERS if s != "exact")
+
+
 def _not_an_input(output: Path | None, *inputs: Path, option: str = "-o") -> None:
     if output is None:
         return
@@ -162,28 +173,25 @@ def _not_an_input(output: Path | None, *inputs: Path, option: str = "-o") -> Non
             raise UvrpError(f"{option} {output}: refusing to overwrite the input file")
 
 
-def _output_folder(folder: Path, names: tuple[str, ...] = ()) -> None:
-    """Checks before any work that `folder` can take the results (made if missing), and that
-    none of the files `names` it will hold is in the way (a folder, a read-only file)."""
-    if folder.exists() and not folder.is_dir():
-        raise UvrpError(f"-o {folder}: exists and is not a folder")
-    try:
-        folder.mkdir(parents=True, exist_ok=True)
-    except OSError as e:
-        raise UvrpError(f"-o {folder}: cannot be made ({e.strerror or e})") from None
-    if not os.access(folder, os.W_OK):
-        raise UvrpError(f"-o {folder}: the folder is not writable")
+def _output_folder(folder: Path, names: tuple[str, ...] = (), option: str = "-o") -> None:
+    """Checks before any work that `folder` can take the results, and that none of the files
+    `names` it will hold is in the way (a folder, a read-only file). A missing folder is not
+    made here but by the first write, so a command refused later leaves nothing behind."""
+    if folder.is_symlink() and not folder.exists():
+        raise UvrpError(f"{option} {folder}: a link to a missing folder")
+    if folder.exists():
+        if not folder.is_dir():
+            raise UvrpError(f"{option} {folder}: exists and is not a folder")
+        if not os.access(folder, os.W_OK):
+            raise UvrpError(f"{option} {folder}: the folder is not writable")
+    else:
+        parent = folder.parent
+        while not parent.exists() and parent != parent.parent:
+            parent = parent.parent
+        if not parent.is_dir() or not os.access(parent, os.W_OK):
+            raise UvrpError(f"{option} {folder}: the folder cannot be made in {parent}")
     for name in names:
-        check_writable(folder / name, "-o")
-
-
-def _writable_folder(folder: Path, option: str) -> None:
-    try:
-        folder.mkdir(parents=True, exist_ok=True)
-    except OSError as e:
-        raise UvrpError(f"{option} {folder}: the folder cannot be made ({e.strerror or e})") from None
-    if not folder.is_dir() or not os.access(folder, os.W_OK):
-        raise UvrpError(f"{option} {folder}: the folder is not writable")
+        check_writable(folder / name, option)
 
 
 def _process_age() -> float:
@@ -199,6 +207,8 @@ def _process_age() -> float:
 
 
 def cmd_generate(a: argparse.Namespace) -> int:
+    if a.output:
+        check_writable(a.output, "-o")
     problem = generate(a.preset, a.drones, a.missions, a.seed, a.min_depot_separation)
     if a.output:
         write_problem(a.output, problem)
@@ -211,6 +221,8 @@ def cmd_generate(a: argparse.Namespace) -> int:
 
 def cmd_solve(a: argparse.Namespace) -> int:
     _not_an_input(a.output, a.problem)
+    if a.output:
+        check_writable(a.output, "-o")  # known before searching, not after
     problem = read_problem(a.problem)
     with _first_interrupt_stops() as interrupted, bar(f"{a.solver}", None, a.quiet) as b:
         draw = SolverBar(b)
@@ -267,9 +279,6 @@ def cmd_pareto(a: argparse.Namespace) -> int:
     _output_folder(a.output, pareto.OUTPUT_FILES)
 
     solvers = tuple(a.solvers)
-    unknown = [s for s in solvers if s not in SOLVERS or s == "exact"]
-    if unknown:
-        raise UvrpError(f"--solvers: unknown or unsuitable solver {unknown[0]!r}")
     todo = a.runs * len(a.mus) * len(solvers)
     with bar("pareto runs", todo, a.quiet, unit="run") as b:
         result = pareto.run(a.runs, mus=a.mus, solvers=solvers, drones=a.drones, missions=a.missions,
@@ -302,8 +311,7 @@ def cmd_fly(a: argparse.Namespace) -> int:
 
     log = a.log if a.log is not None else a.solution.with_suffix(".flightlog.json")
     _not_an_input(log, a.problem, a.solution, a.fleet, option="--log")
-    _writable_folder(log.parent, "--log")  # known before flying, not after
-    check_writable(log, "--log")
+    _output_folder(log.parent, (log.name,), "--log")  # known before flying, not after
     problem = read_problem(a.problem)
     solution = read_solution(a.solution, problem)
     fleet = read_fleet(a.fleet, problem)
@@ -324,8 +332,6 @@ def cmd_sim_vs_predicted(a: argparse.Namespace) -> int:
     _output_folder(a.output, svp.OUTPUT_FILES)
 
     sizes = svp.SIZES if not a.sizes else tuple(a.sizes)
-    if a.solver not in SOLVERS or a.solver == "exact":
-        raise UvrpError(f"--solver: unknown or unsuitable solver {a.solver!r}")
     with bar("trials", a.trials * a.instances * len(sizes), a.quiet, unit="trial") as b:
         result = svp.run(a.trials, sizes, instances=a.instances, solver=a.solver, seed=a.seed,
                          runner=_runner(a), **_jobs(a, b))
@@ -351,6 +357,7 @@ def cmd_view(a: argparse.Namespace) -> int:
     from .viewer import predicted_log, write_replay
 
     _not_an_input(a.output, *a.inputs)
+    check_writable(a.output, "-o")
     if len(a.inputs) == 1:
         log = load_json(a.inputs[0])
         if not isinstance(log, dict):
@@ -438,7 +445,7 @@ def build_parser() -> argparse.ArgumentParser:
                    help="wall-clock limit for the whole call, bound included")
     s.add_argument("--max-iterations", type=POSITIVE, metavar="N")
     s.add_argument("--param", type=_param, action="append", default=[], metavar="KEY=VALUE",
-                   help="solver parameter, e.g. --param ga_iterations=100 (repeatable)")
+                   help="solver parameter, e.g. --param chains=4 for lns or --param ga_iterations=100 for saga (repeatable; see default_params)")
     s.add_argument("-o", "--output", type=_path, help="solution file to write")
     s.add_argument("--json", action="store_true", help="print the objective as JSON")
     common(s)
@@ -463,9 +470,9 @@ def build_parser() -> argparse.ArgumentParser:
     pa = xs.add_parser("pareto", help="the paper's Pareto-frontier sweep over mu")
     pa.add_argument("--runs", "-r", type=_integer(1, 1_000_000), default=20, help="runs per mu and solver (the paper: 800)")
     pa.add_argument("--mus", type=MU, nargs="+", default=[0.15, 0.30, 0.45, 0.60, 0.75, 0.90])
-    pa.add_argument("--solvers", nargs="+", default=["saga", DEFAULT_SOLVER])
-    pa.add_argument("--drones", "-n", type=_integer(1, 10_000), default=4)
-    pa.add_argument("--missions", "-m", type=_integer(1, 1_000_000), default=100)
+    pa.add_argument("--solvers", nargs="+", choices=SWEEP_SOLVERS, default=["saga", DEFAULT_SOLVER])
+    pa.add_argument("--drones", "-n", type=_integer(1, MAX_DRONES), default=4)
+    pa.add_argument("--missions", "-m", type=_integer(1, MAX_MISSIONS), default=100)
     pa.add_argument("--instance-seed", type=SEED, default=0)
     experiment_common(pa, "results/pareto")
     pa.set_defaults(func=cmd_pareto)
@@ -476,7 +483,7 @@ def build_parser() -> argparse.ArgumentParser:
     sv.add_argument("--instances", "-k", type=_integer(1, 1_000_000), default=1,
                     help="instances per size (default 1, as the paper)")
     sv.add_argument("--sizes", nargs="+", type=_size, metavar="N,M", help="sizes (default: 3,15 4,20 5,25 5,30)")
-    sv.add_argument("--solver", default="saga", help="planner of each trial (the paper: saga)")
+    sv.add_argument("--solver", choices=SWEEP_SOLVERS, default="saga", help="planner of each trial (the paper: saga)")
     experiment_common(sv, "results/sim-vs-predicted")
     sv.set_defaults(func=cmd_sim_vs_predicted)
 

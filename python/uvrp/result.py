@@ -32,7 +32,9 @@ def proves_optimal(cost: float, bound: LowerBound | None) -> bool:
 class Progress:
     iteration: int
     planned: int | None
-    """Iterations the solver runs without limits, if it knows."""
+    """Iterations this run does unless its time limit or the callback ends it first: the
+    iteration limit, or without one the solver's own budget (None when only a time limit ends
+    an `lns` run)."""
     elapsed_s: float
     """Seconds since the `solve` call began."""
     best_cost: float

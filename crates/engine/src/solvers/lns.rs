@@ -44,8 +44,9 @@
 //! but keeps missions near in time near in the order, so most moves span few positions.
 //! The temperature falls geometrically from `start_temperature` to `end_temperature` (both in
 //! units of `J / m` of the construction times `sqrt(100 / m)`) over the run: at each point the
-//! larger of the share of the iteration budget and the share of the time limit that is spent
-//! (with only one of them, that one).
+//! share of the iteration budget that is spent, or without one the share of the time limit.
+//! So a run that its iteration budget ends gives the same plan with or without a time limit;
+//! one that a time limit ends first ends early, and hotter than planned.
 //!
 //! `chains` independent chains run side by side on up to `threads` threads. Every
 //! `sync_every` iterations per chain they meet: the chain whose current plan is worst restarts
@@ -309,15 +310,17 @@ impl<'p> Chain<'p> {
                 let now = Instant::now();
                 let elapsed = now - shared.start;
                 let mut f = 0.0f64;
-                if let Some(p) = shared.planned {
-                    f = f.max((base + it * shared.chains) as f64 / p as f64);
-                }
                 if let Some(t) = shared.time_limit {
                     if elapsed >= t {
                         shared.stop.store(true, Ordering::Relaxed);
                         break;
                     }
-                    f = f.max(elapsed.as_secs_f64() / t.as_secs_f64().max(1e-9));
+                    f = elapsed.as_secs_f64() / t.as_secs_f64().max(1e-9);
+                }
+                // An iteration budget sets the pace alone, so a run it ends is the same plan
+                // whether or not a time limit was also given.
+                if let Some(p) = shared.planned {
+                    f = (base + it * shared.chains) as f64 / p as f64;
                 }
                 fraction = f.min(1.0);
                 shared.done.fetch_add(unreported, Ordering::Relaxed);
@@ -1161,7 +1164,19 @@ pub fn solve(
     limits: Limits,
     observer: Option<&mut Observer<'_>>,
 ) -> SolveOutput {
-    let start = Instant::now();
+    solve_since(Instant::now(), problem, params, mu, seed, limits, observer)
+}
+
+/// [`solve`] with its clock started at `start` (a test starts it in the past).
+fn solve_since(
+    start: Instant,
+    problem: &Problem,
+    params: &LnsParams,
+    mu: f64,
+    seed: u64,
+    limits: Limits,
+    observer: Option<&mut Observer<'_>>,
+) -> SolveOutput {
     let m = problem.num_missions();
     let planned = limits.max_iterations.or(if limits.time_limit.is_none() { Some(params.budget(m)) } else { None });
     let mut reporter = observer.map(|observer| Reporter { observer, last: start });
@@ -1328,6 +1343,21 @@ mod tests {
         LnsParams { chains: most, ..LnsParams::default() }.check_memory(&largest).unwrap();
         LnsParams { chains: most + 1, ..LnsParams::default() }.check_memory(&largest).unwrap_err();
         LnsParams { chains: 256, ..LnsParams::default() }.check_memory(&instance(20, 300, 1)).unwrap();
+    }
+
+    #[test]
+    fn an_iteration_budget_sets_the_pace_even_beside_a_time_limit() {
+        // The clock started 5 s ago, half of a 10 s limit: had the spent share of the time
+        // limit counted (as it once did), the run would start at half its cooling.
+        let p = instance(6, 40, 7);
+        let params = LnsParams { threads: 1, ..LnsParams::default() };
+        let budget = Limits { max_iterations: Some(30_000), time_limit: None };
+        let capped = Limits { time_limit: Some(Duration::from_secs(10)), ..budget };
+        let alone = solve(&p, &params, 0.2, 3, budget, None);
+        let past = Instant::now().checked_sub(Duration::from_secs(5)).expect("a clock at least 5 s old");
+        let both = solve_since(past, &p, &params, 0.2, 3, capped, None);
+        assert_eq!(both.iterations, 30_000, "the time limit ended the run");
+        assert_eq!((alone.solution, alone.cost), (both.solution, both.cost));
     }
 
     #[test]

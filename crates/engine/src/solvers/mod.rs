@@ -21,7 +21,9 @@ pub struct Limits {
 #[derive(Debug, Clone, Copy)]
 pub struct Progress {
     pub iteration: u64,
-    /// Total iterations the solver would run without limits, if known.
+    /// The iterations this run does unless its time limit or the observer ends it first: the
+    /// iteration limit, or without one the solver's own budget (`None` when only a time limit
+    /// ends an `lns` run).
     pub planned: Option<u64>,
     pub elapsed: f64,
     pub best_cost: f64,
@@ -129,7 +131,7 @@ impl<'o, 'a> Run<'o, 'a> {
     fn report(&mut self) {
         let p = Progress {
             iteration: self.iterations,
-            planned: self.planned,
+            planned: self.planned.map(|p| self.limits.max_iterations.map_or(p, |n| n.min(p))),
             elapsed: self.start.elapsed().as_secs_f64(),
             best_cost: self.best_cost(),
         };
