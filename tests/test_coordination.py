@@ -1,6 +1,8 @@
 """Trajectories in time and safe-interval timing, against hand-computed cases and sampling."""
 
 import math
+from decimal import Decimal
+from fractions import Fraction
 
 import numpy as np
 import pytest
@@ -93,6 +95,7 @@ HOSTILE = {
     "t   ": lambda: _T.at(np.array([0.5, 0.7])),
     "t    ": lambda: _T.at(True),
     "t     ": lambda: _T.velocity(np.array([0.5])),
+    "t      ": lambda: _T.at(Decimal("0.5")),
 }
 
 
@@ -100,6 +103,7 @@ def test_a_trajectory_takes_any_plain_number_as_a_time():
     assert _T.at(np.float32(0.5)) == _T.at(0.5) == (0.5, 0.0)
     assert _T.at(np.int64(0)) == (0.0, 0.0) and _T.at(1) == (1.0, 0.0) and _T.velocity(np.float64(0.5)) == (1.0, 0.0)
     assert _T.at(-math.inf) == (0.0, 0.0) and _T.at(math.inf) == (1.0, 0.0)
+    assert _T.at(Fraction(1, 4)) == (0.25, 0.0) and _T.at(10**400) == (1.0, 0.0) and _T.at(-10**400) == (0.0, 0.0)
 
 
 @pytest.mark.parametrize("name", HOSTILE)

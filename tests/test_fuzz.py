@@ -492,6 +492,30 @@ def test_a_link_into_a_missing_folder_is_not_followed_by_making_it(tmp_path):
     assert code == 2 and "does not exist" in err and not (tmp_path / "nowhere").exists()
 
 
+@pytest.mark.parametrize("command", [["solve", "{p}", "-q", "--max-iterations", "5", "-o", "{o}/s.json"],
+                                     ["plot", "{p}", "{s}", "-o", "{o}"],
+                                     ["experiment", "table2", "-k", "1", "--sizes", "2,3", "-q", "-o", "{o}"]])
+def test_a_link_to_nothing_on_an_outputs_way_is_refused_before_any_work(tmp_path, command, monkeypatch):
+    # Making the folders under it fails ("File exists"): once found only after the search,
+    # the plots or a flight.
+    (tmp_path / "p.json").write_text(json.dumps(GOOD_PROBLEM))
+    (tmp_path / "dangling").symlink_to(tmp_path / "missing" / "deeper")
+    monkeypatch.setattr("uvrp.cli.solve", lambda *a, **k: pytest.fail("worked before checking the output"))
+    argv = [a.format(p=tmp_path / "p.json", s=tmp_path / "p.json", o=tmp_path / "dangling" / "x") for a in command]
+    code, _, err = run(argv)
+    assert code == 2 and "dangling is a link to a folder that does not exist" in err, err
+    assert not (tmp_path / "missing").exists()
+
+
+def test_standard_output_into_a_pipe_takes_the_plan(tmp_path):
+    (tmp_path / "p.json").write_text(json.dumps(GOOD_PROBLEM))
+    cmd = [sys.executable, "-m", "uvrp.cli", "solve", str(tmp_path / "p.json"), "--max-iterations", "5", "-q",
+           "-o", "/dev/stdout"]
+    child = subprocess.run(cmd, capture_output=True, timeout=120)  # stdout is a pipe here
+    assert child.returncode == 0, child.stderr
+    assert json.loads(child.stdout)["format"] == "uvrp-solution/1"
+
+
 # ---- the API's edges (a second hostile review): wrong types and values give UvrpError by name
 
 def _tiny():

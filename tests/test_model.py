@@ -98,10 +98,9 @@ def test_extra_keys_are_kept_as_a_file_gives_them_back(line_pair, tmp_path):
 
 def test_extra_keys_are_frozen_but_given_out_plain(line_pair):
     p = line_pair.replace(extra={"a": {"b": 1}, "l": [1]})
-    for change in (lambda: p.extra["a"].__init__(z=9), lambda: p.extra["l"].__init__([7]),
-                   lambda: p.extra.__init__()):
-        with pytest.raises(TypeError, match="immutable"):
-            change()
+    p.extra["a"].__init__(z=9)  # made in __new__: a second __init__ changes nothing
+    p.extra["l"].__init__([7])
+    assert p.extra == {"a": {"b": 1}, "l": [1]}
     data = problem_to_dict(p)
     data["a"]["b"], data["l"][0] = 2, 3  # a copy of the user's own
     assert type(data["a"]) is dict and type(data["l"]) is list

@@ -13,6 +13,7 @@ import pytest
 from uvrp import Progress, Result, UvrpError, generate, solve
 from uvrp.bounds import LowerBound
 from uvrp.evaluation import Objective
+from uvrp.model import FrozenDict, FrozenList
 
 
 @pytest.fixture(scope="module")
@@ -51,6 +52,16 @@ def test_a_result_and_its_problem_turn_into_plain_data(result):
     assert json.loads(json.dumps(as_data["extra"])) == as_data["extra"]
     assert dataclasses.asdict(result)["params"] == dict(result.params)
     assert copy.copy(p) == p and copy.deepcopy(p).engine.required == p.engine.required
+
+
+class Tagged(FrozenDict):
+    pass
+
+
+def test_a_frozen_mapping_copies_as_its_own_kind():
+    for made in (Tagged(a=1), FrozenList([1, [2]])):
+        for again in (copy.copy(made), copy.deepcopy(made), pickle.loads(pickle.dumps(made))):
+            assert type(again) is type(made) and again == made
 
 
 @pytest.mark.parametrize("values, field", [

@@ -20,7 +20,7 @@ from .errors import UvrpError
 from .evaluation import DEFAULT_MU, evaluate
 from .generate import MAX_DRONES, MAX_MISSIONS, PRESETS, generate
 from .limits import MAX_COUNT, MAX_SEED, MAX_TIME_LIMIT_S
-from .io import check_writable, json_text, names_folder, problem_to_dict, read_problem, read_solution, write_json, write_problem, write_solution
+from .io import check_writable, existing_folder, json_text, names_folder, problem_to_dict, read_problem, read_solution, write_json, write_problem, write_solution
 from .progress import JobBar, SimBar, SolverBar, bar
 from .solve import DEFAULT_SOLVER, SOLVERS, solve
 
@@ -177,19 +177,13 @@ def _output_folder(folder: Path, names: tuple[str, ...] = (), option: str = "-o"
     """Checks before any work that `folder` can take the results, and that none of the files
     `names` it will hold is in the way (a folder, a read-only file). A missing folder is not
     made here but by the first write, so a command refused later leaves nothing behind."""
-    if folder.is_symlink() and not folder.exists():
-        raise UvrpError(f"{option} {folder}: a link to a missing folder")
-    if folder.exists():
-        if not folder.is_dir():
-            raise UvrpError(f"{option} {folder}: exists and is not a folder")
-        if not os.access(folder, os.W_OK):
-            raise UvrpError(f"{option} {folder}: the folder is not writable")
-    else:
-        parent = folder.parent
-        while not parent.exists() and parent != parent.parent:
-            parent = parent.parent
-        if not parent.is_dir() or not os.access(parent, os.W_OK):
-            raise UvrpError(f"{option} {folder}: the folder cannot be made in {parent}")
+    try:
+        nearest = existing_folder(folder, folder)
+    except UvrpError as e:
+        raise UvrpError(f"{option} {e}") from None
+    if not os.access(nearest, os.W_OK):
+        raise UvrpError(f"{option} {folder}: " + ("the folder is not writable" if nearest == folder
+                                                   else f"the folder cannot be made in {nearest}"))
     for name in names:
         check_writable(folder / name, option)
 

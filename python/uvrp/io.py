@@ -195,14 +195,15 @@ def write_bytes(path: str | os.PathLike[str], data: bytes) -> Path:
 def writable_target(path: Path) -> tuple[Path, int | None]:
     """Where a write to `path` lands (a link's target) and the mode of what is there (None:
     nothing yet); refuses a folder, a read-only file and a link into a missing folder."""
-    target = path
     try:
-        target = Path(os.path.realpath(path)) if path.is_symlink() else path
-        mode = target.stat().st_mode
+        mode = os.stat(path).st_mode  # through links as the kernel follows them (/dev/stdout to a pipe too)
     except FileNotFoundError:
         mode = None
     except OSError as e:
         raise UvrpError(f"{path}: cannot be written ({e.strerror or e})") from None
+    if mode is not None and not stat.S_ISREG(mode) and not stat.S_ISDIR(mode):
+        return path, mode  # a device, FIFO or socket: written into through the path itself
+    target = Path(os.path.realpath(path)) if path.is_symlink() else path
     if mode is not None and stat.S_ISDIR(mode):
         raise UvrpError(f"{path}: is a directory, not a file")
     # The bits too: root may write anything, but a file without write bits is meant to stay.
@@ -223,13 +224,21 @@ def check_writable(path: str | os.PathLike[str], option: str) -> None:
             raise UvrpError("an empty name")
         target, mode = writable_target(path)
         if mode is None:
-            parent = target.parent
-            while not parent.exists() and parent != parent.parent:
-                parent = parent.parent
-            if not parent.is_dir():
-                raise UvrpError(f"{path}: {parent} is not a folder")
+            existing_folder(target.parent, path)
     except UvrpError as e:
         raise UvrpError(f"{option} {e}") from None
+
+
+def existing_folder(folder: Path, named: Path) -> Path:
+    """The nearest folder at or above `folder` that exists, under which missing folders can be
+    made for `named`; refuses a file or a link to nothing on the way (where making them fails)."""
+    while not os.path.lexists(folder) and folder != folder.parent:
+        folder = folder.parent
+    if folder.is_symlink() and not folder.exists():
+        raise UvrpError(f"{named}: {folder} is a link to a folder that does not exist")
+    if not folder.is_dir():
+        raise UvrpError(f"{named}: {folder} is not a folder")
+    return folder
 
 
 def _replace(target: Path, mode: int | None, data: bytes) -> None:

@@ -61,24 +61,13 @@ def _refuse(self: Any, *args: Any, **kwargs: Any) -> None:
     raise TypeError(f"{type(self).__name__} is immutable (extra keys, a result's params): make a new object with replace(...)")
 
 
-# The frozen containers just filled by `__new__`, whose `__init__` (the same construction) is
-# let through once; any other call to it is a change, and refused.
-_being_made: set[int] = set()
-
-
-def _made(item: Any) -> None:
-    try:
-        _being_made.remove(id(item))
-    except KeyError:
-        _refuse(item)
-
-
 class FrozenDict(dict):
     """A read-only dict: a problem's extra keys (immutable all the way down) and a result's
     params. Made like a dict, `FrozenDict(items)`, so `copy`, `pickle` and
     `dataclasses.asdict` work on what holds one; after that it refuses every change. It is a
     dict, so json writes it and `==` compares it with dicts. `uvrp.io.problem_to_dict` gives
-    plain dicts and lists back."""
+    plain dicts and lists back. (Being a dict, it can still be changed through `dict`'s own
+    methods called on it, `dict.update(d, ...)`: that is not refused.)"""
 
     __slots__ = ()
     __setitem__ = __delitem__ = __ior__ = __setattr__ = __delattr__ = _refuse  # type: ignore[assignment]
@@ -87,14 +76,13 @@ class FrozenDict(dict):
     def __new__(cls, *args: Any, **kwargs: Any) -> "FrozenDict":
         made = dict.__new__(cls)
         dict.__init__(made, *args, **kwargs)
-        _being_made.add(id(made))
         return made
 
     def __init__(self, *args: Any, **kwargs: Any) -> None:
-        _made(self)
+        """Does nothing: `__new__` put the items in, and a later call changes nothing."""
 
     def __reduce__(self) -> tuple[Any, ...]:  # pickle and copy would set the items one by one
-        return (FrozenDict, (dict(self),))
+        return (type(self), (dict(self),))
 
 
 class FrozenList(list):
@@ -107,18 +95,17 @@ class FrozenList(list):
     def __new__(cls, *args: Any) -> "FrozenList":
         made = list.__new__(cls)
         list.__init__(made, *args)
-        _being_made.add(id(made))
         return made
 
     def __init__(self, *args: Any) -> None:
-        _made(self)
+        """Does nothing, as `FrozenDict.__init__`."""
 
     def __reduce__(self) -> tuple[Any, ...]:
-        return (FrozenList, (list(self),))
+        return (type(self), (list(self),))
 
 
 def _frozen_dict(items: dict[str, Any]) -> FrozenDict:
-    """`FrozenDict(items)` without the construction's bookkeeping (a file can hold millions)."""
+    """`FrozenDict(items)` without its two calls in Python (a file can hold millions)."""
     made = dict.__new__(FrozenDict)
     dict.__init__(made, items)
     return made

@@ -33,8 +33,8 @@ class Progress:
     iteration: int
     planned: int | None
     """Iterations this run does unless its time limit or the callback ends it first: the
-    iteration limit, or without one the solver's own budget (None when only a time limit ends
-    an `lns` run)."""
+    iteration limit, or without one the solver's own budget. None when only a time limit ends
+    an `lns` run, and while the lower bound is computed."""
     elapsed_s: float
     """Seconds since the `solve` call began."""
     best_cost: float

@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import bisect
 import math
+import numbers
 from collections.abc import Iterator, Sequence
 from dataclasses import dataclass, field
 from typing import Any
@@ -35,10 +36,14 @@ REPLAN_M = 1e-6
 
 
 def _time(t: Any) -> float:
-    """A time given as other than a float: an int or numpy number, not a bool or an array."""
-    if isinstance(t, (bool, np.bool_)) or not isinstance(t, (int, float, np.integer, np.floating)):
+    """A time given as other than a float: any real number (an int, a numpy number, a
+    Fraction), not a bool or an array."""
+    if isinstance(t, (bool, np.bool_)) or not isinstance(t, numbers.Real):
         raise UvrpError(f"t: must be a number, got {shown(t)}")
-    return float(t)
+    try:
+        return float(t)
+    except OverflowError:  # an int beyond a float's range: past either end of every trajectory
+        return math.inf if t > 0 else -math.inf
 
 
 @named_fields
