@@ -131,6 +131,7 @@ def test_a_killed_sweep_resumes_to_the_same_table(tmp_path):
     a = json.loads((whole / "table2.json").read_text())
     b = json.loads((cut / "table2.json").read_text())
     assert _without_runtimes(a["rows"]) == _without_runtimes(b["rows"])
+    assert [list(r) for r in a["rows"]] == [list(r) for r in b["rows"]]  # the rows' fields in one order
     assert os.path.exists(cut / "table2.md")
 
 

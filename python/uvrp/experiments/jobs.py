@@ -115,7 +115,7 @@ class Journal:
 
     def _append(self, record: dict[str, Any]) -> None:
         with interrupts.writing(), open(self.path, "a", encoding="utf-8") as f:  # a whole line or none
-            f.write(json.dumps(record, sort_keys=True) + "\n")
+            f.write(json.dumps(record) + "\n")  # in the row's own order, which a resumed table keeps
             f.flush()
             os.fsync(f.fileno())
 
