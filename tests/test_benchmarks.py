@@ -43,6 +43,7 @@ HOSTILE = [
     ("bench_gap.py", "--lns-seconds", "nan"),
     ("bench_interaction.py", "--trials", "0"),
     ("bench_known.py", "--params", "[1]"),
+    ("bench_lp_bound.py", "--size", "8,500"),
     ("bench_known.py", "--params", '{"nope": 1}'),
     ("bench_peers.py", "--sizes", "0,0"),
     ("bench_quadrotor.py", "--instances", "0"),
