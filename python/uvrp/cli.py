@@ -173,6 +173,13 @@ def _not_an_input(output: Path | None, *inputs: Path, option: str = "-o") -> Non
             raise UvrpError(f"{option} {output}: refusing to overwrite the input file")
 
 
+def _output_file(output: Path | None, *inputs: Path, option: str = "-o") -> None:
+    """Checks before any work that `output` (if given) is none of the `inputs` and can be written."""
+    if output is not None:
+        _not_an_input(output, *inputs, option=option)
+        check_writable(output, option)
+
+
 def _output_folder(folder: Path, names: tuple[str, ...] = (), option: str = "-o") -> None:
     """Checks before any work that `folder` can take the results, and that none of the files
     `names` it will hold is in the way (a folder, a read-only file). A missing folder is not
@@ -201,8 +208,7 @@ def _process_age() -> float:
 
 
 def cmd_generate(a: argparse.Namespace) -> int:
-    if a.output:
-        check_writable(a.output, "-o")
+    _output_file(a.output)
     problem = generate(a.preset, a.drones, a.missions, a.seed, a.min_depot_separation)
     if a.output:
         write_problem(a.output, problem)
@@ -214,9 +220,7 @@ def cmd_generate(a: argparse.Namespace) -> int:
 
 
 def cmd_solve(a: argparse.Namespace) -> int:
-    _not_an_input(a.output, a.problem)
-    if a.output:
-        check_writable(a.output, "-o")  # known before searching, not after
+    _output_file(a.output, a.problem)  # known before searching, not after
     problem = read_problem(a.problem)
     with _first_interrupt_stops() as interrupted, bar(f"{a.solver}", None, a.quiet) as b:
         draw = SolverBar(b)
@@ -284,8 +288,7 @@ def cmd_simulate(a: argparse.Namespace) -> int:
     from .sim import SimConfig, simulate
 
     log = a.log if a.log is not None else a.solution.with_suffix(".simlog.json")
-    _not_an_input(log, a.problem, a.solution, option="--log")
-    check_writable(log, "--log")  # known before simulating, not after
+    _output_file(log, a.problem, a.solution, option="--log")  # known before simulating, not after
     problem = read_problem(a.problem)
     solution = read_solution(a.solution, problem)
     latency = a.latency_ms / 1000.0  # the protocol's delivery bound follows the bus's latency
@@ -350,8 +353,7 @@ def cmd_view(a: argparse.Namespace) -> int:
     from .io import load_json
     from .viewer import predicted_log, write_replay
 
-    _not_an_input(a.output, *a.inputs)
-    check_writable(a.output, "-o")
+    _output_file(a.output, *a.inputs)
     if len(a.inputs) == 1:
         log = load_json(a.inputs[0])
         if not isinstance(log, dict):

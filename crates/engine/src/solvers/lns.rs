@@ -309,19 +309,17 @@ impl<'p> Chain<'p> {
                 }
                 let now = Instant::now();
                 let elapsed = now - shared.start;
-                let mut f = 0.0f64;
-                if let Some(t) = shared.time_limit {
-                    if elapsed >= t {
-                        shared.stop.store(true, Ordering::Relaxed);
-                        break;
-                    }
-                    f = elapsed.as_secs_f64() / t.as_secs_f64().max(1e-9);
+                if shared.time_limit.is_some_and(|t| elapsed >= t) {
+                    shared.stop.store(true, Ordering::Relaxed);
+                    break;
                 }
                 // An iteration budget sets the pace alone, so a run it ends is the same plan
                 // whether or not a time limit was also given.
-                if let Some(p) = shared.planned {
-                    f = (base + it * shared.chains) as f64 / p as f64;
-                }
+                let f = match (shared.planned, shared.time_limit) {
+                    (Some(p), _) => (base + it * shared.chains) as f64 / p as f64,
+                    (None, Some(t)) => elapsed.as_secs_f64() / t.as_secs_f64().max(1e-9),
+                    (None, None) => 0.0,
+                };
                 fraction = f.min(1.0);
                 shared.done.fetch_add(unreported, Ordering::Relaxed);
                 unreported = 0;
